@@ -1,0 +1,2 @@
+#include <cstdio>
+int main() { std::puts("amb: CLI under construction in this commit"); return 2; }

@@ -1,0 +1,45 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test executable per source folder: tests/unit/<path>/*_test.cpp mirrors
+# <path>/ of the source tree (rt/model/fem.hpp <-> tests/unit/rt/model/fem_test.cpp).
+function(amb_unit_tests name dir)
+  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${dir}/*_test.cpp)
+  if(NOT _srcs)
+    return()
+  endif()
+  add_executable(${name} ${_srcs})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main amb_warnings)
+  target_compile_definitions(${name} PRIVATE AMB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    AMB_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+# Counting allocator (replaces operator new/delete and malloc) for the
+# "the RT path never allocates" tests; an OBJECT library so the replacement
+# is always linked in, whatever the link order.
+add_library(amb_test_support OBJECT support/counting_allocator.cpp)
+target_link_libraries(amb_test_support PRIVATE amb_warnings)
+
+amb_unit_tests(test_core rt/core amb_core)
+amb_unit_tests(test_model rt/model amb_model)
+amb_unit_tests(test_design rt/design amb_design)
+amb_unit_tests(test_bridge rt/bridge amb_bridge amb_test_support)
+amb_unit_tests(test_control rt/control amb_control amb_test_support)
+amb_unit_tests(test_plant rt/plant amb_plant)
+amb_unit_tests(test_loop rt/loop amb_loop amb_test_support)
+amb_unit_tests(test_io rt/io amb_io)
+amb_unit_tests(test_tools rt/tools amb_codec)
+
+# The CLI, end to end: each case runs the real binary on a JSON file.
+file(GLOB _cli_cases CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cmake)
+foreach(c ${_cli_cases})
+  get_filename_component(n ${c} NAME_WE)
+  add_test(NAME cli.${n} COMMAND ${CMAKE_COMMAND} -DAMB=$<TARGET_FILE:amb>
+    -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_${n} -P ${c})
+  set_tests_properties(cli.${n} PROPERTIES LABELS cli)
+endforeach()
+
+# Layering: the numerical core must not link JSON, network or database code.
+add_test(NAME layering.core_has_no_json_or_net COMMAND ${CMAKE_COMMAND}
+  -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)

@@ -1,0 +1,17 @@
+# Fails if any source of the numerical core (rt/ outside rt/tools) includes
+# nlohmann-json, Boost (Asio/Beast), SQLite or valijson.
+file(GLOB_RECURSE files ${SRC}/rt/*.hpp ${SRC}/rt/*.cpp)
+set(bad "")
+foreach(f ${files})
+  if(f MATCHES "/rt/tools/")
+    continue()
+  endif()
+  file(STRINGS ${f} lines REGEX "#include *[<\"](nlohmann|boost|sqlite3|valijson)")
+  if(lines)
+    list(APPEND bad "${f}: ${lines}")
+  endif()
+endforeach()
+if(bad)
+  message(FATAL_ERROR "layering violated:\n${bad}")
+endif()
+message(STATUS "layering ok: ${CMAKE_ARGC} core files checked")
