@@ -29,7 +29,9 @@ find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode nvecserial sunlinsoldense su
 # Project-wide warning flags, applied per target via amb_project_target().
 add_library(amb_warnings INTERFACE)
 target_compile_options(amb_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-  -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual -Wnull-dereference
+  -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual
+  # GCC 12 false positives in libstdc++ string code (GCC PR 105329, 105651).
+  -Wno-restrict -Wno-array-bounds -Wno-stringop-overflow
   $<$<BOOL:${AMB_WERROR}>:-Werror>)
 
 # A project library from every .cpp of a folder (CONFIGURE_DEPENDS: new files

@@ -37,14 +37,26 @@ Whirl classify(const FemModel& m, const CVec& shape) {
 
 // Modes of M q'' + D q' + K q = 0 given in a basis T (q = T r). Shapes are
 // returned in global DOFs.
+//
+// Conditioning: the plain first-order matrix [0 I; -M^-1 K, -M^-1 D] has norm
+// ~ w_max^2 and mixes metres with slopes, so eigenvalues near w_1 lose
+// eps * w_max^2 / w_1 in absolute accuracy (spurious real pairs appeared on a
+// 300-DOF shaft). T is therefore always a mass-normalised undamped modal basis
+// (callers pass pseudo_modal_basis), and the displacement states are scaled
+// by each mode's own frequency, z = [S r; r'] with S = diag(w_j), which makes
+// the first-order matrix [0 S; -Kr S^-1, -Dr] of norm ~ w_max instead.
 std::vector<DampedMode> modes_of(const FemModel& m, const Mat& T, const Mat& Mr, const Mat& Dr,
                                  const Mat& Kr, int max_modes) {
   const Eigen::Index n = Mr.rows();
   Eigen::LLT<Mat> llt(Mr);
   if (llt.info() != Eigen::Success) throw NumericError("damped_modes: mass matrix not positive definite");
+  Vec sc(n);
+  for (Eigen::Index j = 0; j < n; ++j) sc(j) = std::sqrt(std::abs(Kr(j, j)) / Mr(j, j));
+  const double floor = std::max(1.0, 1e-6 * sc.maxCoeff());
+  for (Eigen::Index j = 0; j < n; ++j) sc(j) = std::max(sc(j), floor);
   Mat A = Mat::Zero(2 * n, 2 * n);
-  A.topRightCorner(n, n).setIdentity();
-  A.bottomLeftCorner(n, n) = -llt.solve(Kr);
+  A.topRightCorner(n, n) = sc.asDiagonal();
+  A.bottomLeftCorner(n, n) = -llt.solve(Kr) * sc.cwiseInverse().asDiagonal();
   A.bottomRightCorner(n, n) = -llt.solve(Dr);
   Eigen::EigenSolver<Mat> es(A, true);
   if (es.info() != Eigen::Success) throw NumericError("damped_modes: eigensolver did not converge");
@@ -60,7 +72,7 @@ std::vector<DampedMode> modes_of(const FemModel& m, const Mat& T, const Mat& Mr,
     d.damped_freq_hz = std::abs(d.eigenvalue.imag()) / (2 * kPi);
     d.natural_freq_hz = std::abs(l) / (2 * kPi);
     d.zeta = std::abs(l) > 0 ? -l.real() / std::abs(l) : 0.0;
-    CVec s = T.cast<cdouble>() * V.col(j).head(n);
+    CVec s = T.cast<cdouble>() * (sc.cwiseInverse().cast<cdouble>().asDiagonal() * V.col(j).head(n));
     Eigen::Index imax = 0;
     s.cwiseAbs().maxCoeff(&imax);
     if (std::abs(s(imax)) > 0) s /= s(imax);
@@ -84,8 +96,10 @@ double mac(const CVec& a, const CVec& b) {
 }  // namespace
 
 std::vector<DampedMode> damped_modes(const FemModel& m, Boundary b, double omega, int max_modes) {
-  const Mat I = Mat::Identity(m.n_dof(), m.n_dof());
-  return modes_of(m, I, m.M, m.C(b) + omega * m.G, m.K(b), max_modes);
+  // The complete modal basis: an exact change of coordinates, for conditioning.
+  const Mat T = pseudo_modal_basis(m, b, 2 * m.n_nodes());
+  return modes_of(m, T, T.transpose() * m.M * T, T.transpose() * (m.C(b) + omega * m.G) * T,
+                  T.transpose() * m.K(b) * T, max_modes);
 }
 
 Mat pseudo_modal_basis(const FemModel& m, Boundary b, int per_plane) {
@@ -114,8 +128,7 @@ CampbellResult campbell(const FemModel& m, Boundary b, const std::vector<double>
   }
   if (n_branches < 1) throw ConfigError("/n_branches", "must be >= 1");
 
-  const Mat T = basis_modes > 0 ? pseudo_modal_basis(m, b, basis_modes)
-                                : Mat(Mat::Identity(m.n_dof(), m.n_dof()));
+  const Mat T = pseudo_modal_basis(m, b, basis_modes > 0 ? basis_modes : 2 * m.n_nodes());
   const Mat Mr = T.transpose() * m.M * T, Kr = T.transpose() * m.K(b) * T,
             Cr = T.transpose() * m.C(b) * T, Gr = T.transpose() * m.G * T;
 
@@ -127,7 +140,13 @@ CampbellResult campbell(const FemModel& m, Boundary b, const std::vector<double>
   std::vector<std::vector<Whirl>> whirls(nb);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (size_t s = 0; s < ns; ++s) {
-    const double w = speeds_rpm[s] * kRpmToRad;
+    double w = speeds_rpm[s] * kRpmToRad;
+    // At standstill forward and backward whirl are degenerate and the solver
+    // returns an arbitrary basis of each pair, which the MAC tracking cannot
+    // follow. Evaluate the first point a hair above zero instead (1e-6 of
+    // the next speed): the pair splits into its whirl shapes while the
+    // frequencies move by a relative ~1e-8.
+    if (s == 0 && w == 0.0 && ns > 1) w = 1e-6 * speeds_rpm[1] * kRpmToRad;
     auto all = modes_of(m, T, Mr, Cr + w * Gr, Kr, 0);
     std::vector<DampedMode> osc;
     for (auto& d : all)

@@ -79,7 +79,7 @@ struct CampbellResult {
 /// Campbell diagram: `n_branches` lowest oscillatory modes tracked over the
 /// given speeds (rpm, ascending). Throws ConfigError for an empty or
 /// non-ascending speed list.
-/// basis_modes <= 0 means the full model (no projection).
+/// basis_modes <= 0 means the complete basis (all modes: the full model).
 CampbellResult campbell(const FemModel& model, Boundary b, const std::vector<double>& speeds_rpm,
                         int n_branches, int basis_modes = 24);
 

@@ -56,14 +56,19 @@ int FemModel::node_at(double z, const std::string& field) const {
 Mat FemModel::K(Boundary b) const {
   switch (b) {
     case Boundary::FreeFree: return K_struct;
-    case Boundary::Supported: return K_struct + K_support;
+    case Boundary::Supported: return K_struct + K_support + K_amb_equivalent;
     case Boundary::AmbLevitated: return K_struct + K_support + K_amb;
   }
   return K_struct;
 }
 
 Mat FemModel::C(Boundary b) const {
-  return b == Boundary::FreeFree ? C_struct : Mat(C_struct + C_support);
+  switch (b) {
+    case Boundary::FreeFree: return C_struct;
+    case Boundary::Supported: return C_struct + C_support + C_amb_equivalent;
+    case Boundary::AmbLevitated: return C_struct + C_support;
+  }
+  return C_struct;
 }
 
 Mat FemModel::amb_current_input() const {
@@ -172,6 +177,8 @@ FemModel assemble(const RotorDescription& r) {
   m.K_support = Mat::Zero(nd, nd);
   m.C_support = Mat::Zero(nd, nd);
   m.K_amb = Mat::Zero(nd, nd);
+  m.K_amb_equivalent = Mat::Zero(nd, nd);
+  m.C_amb_equivalent = Mat::Zero(nd, nd);
 
   // Elements.
   double sec_start = 0.0;
@@ -317,6 +324,10 @@ FemModel assemble(const RotorDescription& r) {
     m.amb_ki_n_a.push_back(lin.ki_n_a);
     m.K_amb(m.dof_x(ka), m.dof_x(ka)) -= lin.kx_n_m;
     m.K_amb(m.dof_y(ka), m.dof_y(ka)) -= lin.kx_n_m;
+    for (int d : {m.dof_x(ka), m.dof_y(ka)}) {
+      m.K_amb_equivalent(d, d) += a.equivalent_stiffness_n_m;
+      m.C_amb_equivalent(d, d) += a.equivalent_damping_ns_m;
+    }
   }
   for (size_t i = 0; i < r.monitor_planes.size(); ++i)
     m.monitor_nodes.push_back(

@@ -40,8 +40,9 @@ namespace amb::model {
 /// What is attached to the rotor when the matrices are combined.
 enum class Boundary {
   FreeFree,      ///< the bare rotor (impulse test hanging on strings)
-  Supported,     ///< + coupling + linear bearings
+  Supported,     ///< + coupling + linear bearings + AMBs as their equivalent bearings
   AmbLevitated,  ///< + coupling + linear bearings + AMB open-loop stiffness -kx
+                 ///<   (the plant a controller must stabilise)
 };
 
 /// 4x4 per-plane element matrices for DOFs [w1, t1, w2, t2].
@@ -83,6 +84,7 @@ struct FemModel {
   Mat G;           ///< gyroscopic, multiplies Omega [rad/s]; skew-symmetric
   Mat K_support, C_support;  ///< coupling + linear bearings
   Mat K_amb;       ///< AMB open-loop stiffness, -kx on the actuator DOFs
+  Mat K_amb_equivalent, C_amb_equivalent;  ///< AMBs as linear bearings (Supported)
   // Nodes of the features, in the order of the description.
   std::vector<int> disk_nodes, amb_actuator_nodes, amb_sensor_nodes, monitor_nodes, bearing_nodes;
   int coupling_node = -1;

@@ -50,6 +50,10 @@ RotorDescription paper_rig_nominal() {
   a1.magnet = mg;
   a1.touchdown_clearance_m = 0.25e-3;
   a1.max_current_a = 2.0;
+  // PD-equivalent bearing of the stabilising controller (net of kx), for the
+  // Supported boundary; the real PID is designed in rt/design.
+  a1.equivalent_stiffness_n_m = 2.5e5;
+  a1.equivalent_damping_ns_m = 60.0;
   Amb a2 = a1;
   a2.name = "amb2";
   a2.actuator_position_m = 0.490;

@@ -131,6 +131,8 @@ void validate(const RotorDescription& r) {
     if (a.ki_n_a) positive(*a.ki_n_a, f + "/ki_n_a");
     positive(a.touchdown_clearance_m, f + "/touchdown_clearance_m");
     positive(a.max_current_a, f + "/max_current_a");
+    non_negative(a.equivalent_stiffness_n_m, f + "/equivalent_stiffness_n_m");
+    non_negative(a.equivalent_damping_ns_m, f + "/equivalent_damping_ns_m");
   }
   for (size_t i = 0; i < r.monitor_planes.size(); ++i)
     on_shaft(r.monitor_planes[i].position_m, L, idx("monitor_planes", i) + "/position_m");

@@ -113,6 +113,12 @@ struct Amb {
   std::optional<MagnetGeometry> magnet;
   double touchdown_clearance_m = 0.25e-3;
   double max_current_a = 2.0;  ///< amplifier limit (control current)
+  /// The controlled AMB seen as a linear bearing (an AMB under PD control
+  /// behaves as a spring and damper, paper section 3): net stiffness (the
+  /// controller's minus kx) and damping, used by Boundary::Supported, where
+  /// the AMB open-loop stiffness is not added separately. 0 = none.
+  double equivalent_stiffness_n_m = 0.0;
+  double equivalent_damping_ns_m = 0.0;
 };
 
 /// A plane where the response is monitored (the paper's "mass 1, 2, 3": the

@@ -1,2 +1,168 @@
-#include <cstdio>
-int main() { std::puts("amb: CLI under construction in this commit"); return 2; }
+// amb: the command-line face of the numerical core. JSON in, JSON out.
+//
+//   amb COMMAND [--request FILE|-] [flags...] [--out FILE]
+//
+// Every command takes a request document (schema/model_request.schema.json);
+// flags are shorthands that fill the same fields, so `--preset paper-rig
+// --boundary supported` and a request file saying the same are one path
+// through one validator. Errors go to stderr as RFC 9457 problem details
+// (with a JSON pointer to the field) and exit with status 2; numerical
+// failures exit with 3.
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rt/core/error.hpp"
+#include "rt/tools/codec/model_commands.hpp"
+#include "rt/tools/codec/schema.hpp"
+
+using nlohmann::json;
+
+namespace {
+
+const char* kUsage = R"(usage: amb COMMAND [options]
+
+commands (model core):
+  preset      print a preset rotor description (--preset paper-rig | paper-rig-nominal)
+  modes       natural frequencies and modes (--boundary, --speed-rpm, --count, --shapes)
+  campbell    Campbell diagram and critical speeds (--speeds FROM:TO:N, --branches, --basis)
+  unbalance   steady-state unbalance response, API 684 AF and separation margin
+              (--unbalance POS_M:ME_KGM[:PHASE_DEG] repeatable, --speeds, --op-range MIN:MAX)
+  update      model updating from measured natural frequencies (request: parameters, measured)
+  reduce      per-plane modal state-space model, paper Eq. 4 (--modes N, --zeta Z, --force-at POS_M)
+
+options:
+  --request FILE|-   request JSON (schema/model_request.schema.json); flags override its fields
+  --rotor FILE       rotor description JSON (schema/rotor.schema.json)
+  --preset NAME      paper-rig | paper-rig-nominal
+  --boundary B       free-free | supported | amb-levitated
+  --out FILE         write the result there instead of stdout
+)";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+std::string read_file(const std::string& path, const std::string& flag) {
+  if (path == "-") {
+    std::stringstream ss;
+    ss << std::cin.rdbuf();
+    return ss.str();
+  }
+  std::ifstream f(path);
+  if (!f) throw amb::ConfigError("", flag + ": cannot read '" + path + "'");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+double number(const std::string& s, const std::string& flag) {
+  try {
+    size_t used = 0;
+    const double v = std::stod(s, &used);
+    if (used != s.size()) throw std::invalid_argument(s);
+    return v;
+  } catch (const std::exception&) {
+    throw UsageError(flag + ": '" + s + "' is not a number");
+  }
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  std::stringstream ss(s);
+  std::string p;
+  while (std::getline(ss, p, sep)) parts.push_back(p);
+  return parts;
+}
+
+void problem(const std::string& title, const std::string& detail, const std::string& pointer, int status) {
+  json p = {{"type", "about:blank"}, {"title", title}, {"status", status}, {"detail", detail}};
+  if (!pointer.empty()) p["pointer"] = pointer;
+  std::cerr << p.dump(2) << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::cout << kUsage;
+    return args.empty() ? 2 : 0;
+  }
+  const std::string cmd = args[0];
+  std::string out_path;
+  try {
+    bool known = false;
+    for (const auto& n : amb::codec::model_command_names()) known |= n == cmd;
+    if (!known) throw UsageError("unknown command '" + cmd + "' (see amb --help)");
+    json req = json::object();
+    json over = json::object();
+    for (size_t i = 1; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+        return args[++i];
+      };
+      if (a == "--request") req = amb::codec::parse_json(read_file(value(), a));
+      else if (a == "--rotor") over["rotor"] = amb::codec::parse_json(read_file(value(), a));
+      else if (a == "--preset") over["preset"] = value();
+      else if (a == "--boundary") over["boundary"] = value();
+      else if (a == "--speed-rpm") over["speed_rpm"] = number(value(), a);
+      else if (a == "--count") over["count"] = static_cast<int>(number(value(), a));
+      else if (a == "--shapes") over["shapes"] = true;
+      else if (a == "--branches") over["branches"] = static_cast<int>(number(value(), a));
+      else if (a == "--basis") over["basis_modes"] = static_cast<int>(number(value(), a));
+      else if (a == "--modes") over["n_modes"] = static_cast<int>(number(value(), a));
+      else if (a == "--zeta") over["flexible_zeta"] = number(value(), a);
+      else if (a == "--force-at") over["force_positions_m"].push_back(number(value(), a));
+      else if (a == "--speeds") {
+        const auto p = split(value(), ':');
+        if (p.size() != 3) throw UsageError("--speeds takes FROM:TO:N");
+        over["speed_range"] = {{"from_rpm", number(p[0], a)}, {"to_rpm", number(p[1], a)},
+                               {"count", static_cast<int>(number(p[2], a))}};
+      } else if (a == "--unbalance") {
+        const auto p = split(value(), ':');
+        if (p.size() < 2 || p.size() > 3) throw UsageError("--unbalance takes POS_M:ME_KGM[:PHASE_DEG]");
+        json u = {{"position_m", number(p[0], a)}, {"mass_eccentricity_kg_m", number(p[1], a)}};
+        if (p.size() == 3) u["phase_deg"] = number(p[2], a);
+        over["unbalance"].push_back(u);
+      } else if (a == "--op-range") {
+        const auto p = split(value(), ':');
+        if (p.size() != 2) throw UsageError("--op-range takes MIN:MAX");
+        over["operating_range_rpm"] = {number(p[0], a), number(p[1], a)};
+      } else if (a == "--out") out_path = value();
+      else throw UsageError("unknown option '" + a + "' (see amb --help)");
+    }
+    if (!req.is_object()) throw amb::ConfigError("", "the request must be a JSON object");
+    for (auto it = over.begin(); it != over.end(); ++it) {
+      if (it.key() == "rotor") req.erase("preset");
+      if (it.key() == "preset") req.erase("rotor");
+      req[it.key()] = it.value();
+    }
+    if (!req.contains("rotor") && !req.contains("preset")) req["preset"] = "paper-rig";
+    const json result = amb::codec::run_model_command(cmd, req);
+    if (out_path.empty()) {
+      std::cout << result.dump(2) << "\n";
+    } else {
+      std::ofstream f(out_path);
+      if (!f) throw amb::ConfigError("", "--out: cannot write '" + out_path + "'");
+      f << result.dump(2) << "\n";
+    }
+    return 0;
+  } catch (const UsageError& e) {
+    problem("Bad command line", e.what(), "", 400);
+    return 2;
+  } catch (const amb::ConfigError& e) {
+    problem("Invalid input", e.detail(), e.field(), 422);
+    return 2;
+  } catch (const amb::NumericError& e) {
+    problem("Numerical failure", e.what(), "", 500);
+    return 3;
+  } catch (const std::exception& e) {
+    problem("Internal error", e.what(), "", 500);
+    return 4;
+  }
+}

@@ -1,0 +1,13 @@
+# Helper: run the amb CLI with ARGS, capture stdout/stderr/exit code.
+function(amb_run out_var err_var rc_var)
+  execute_process(COMMAND ${AMB} ${ARGN} OUTPUT_VARIABLE o ERROR_VARIABLE e RESULT_VARIABLE r)
+  set(${out_var} "${o}" PARENT_SCOPE)
+  set(${err_var} "${e}" PARENT_SCOPE)
+  set(${rc_var} "${r}" PARENT_SCOPE)
+endfunction()
+function(expect_contains text needle what)
+  string(FIND "${text}" "${needle}" pos)
+  if(pos EQUAL -1)
+    message(FATAL_ERROR "${what}: expected to find '${needle}' in:\n${text}")
+  endif()
+endfunction()
