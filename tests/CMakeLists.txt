@@ -18,8 +18,13 @@ endfunction()
 # Counting allocator (replaces operator new/delete and malloc) for the
 # "the RT path never allocates" tests; an OBJECT library so the replacement
 # is always linked in, whatever the link order.
-add_library(amb_test_support OBJECT support/counting_allocator.cpp)
-target_link_libraries(amb_test_support PRIVATE amb_warnings)
+add_library(amb_test_support INTERFACE)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/support/counting_allocator.cpp)
+  add_library(amb_test_support_obj OBJECT support/counting_allocator.cpp)
+  target_link_libraries(amb_test_support_obj PRIVATE amb_warnings)
+  target_sources(amb_test_support INTERFACE $<TARGET_OBJECTS:amb_test_support_obj>)
+  target_include_directories(amb_test_support INTERFACE ${PROJECT_SOURCE_DIR})
+endif()
 
 amb_unit_tests(test_core rt/core amb_core)
 amb_unit_tests(test_model rt/model amb_model)
