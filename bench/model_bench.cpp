@@ -11,13 +11,13 @@ namespace {
 
 amb::model::FemModel fifty_element_rotor() {
   auto r = amb::model::paper_rig();
-  r.sections[0].elements = 44;  // + splits at the 12 feature positions -> 50 elements
+  r.sections[0].elements = 48;  // + splits at the feature positions -> 50 elements
   return amb::model::assemble(r);
 }
 
 void BM_Assemble(benchmark::State& st) {
   auto r = amb::model::paper_rig();
-  r.sections[0].elements = 44;
+  r.sections[0].elements = 48;
   for (auto _ : st) benchmark::DoNotOptimize(amb::model::assemble(r));
 }
 BENCHMARK(BM_Assemble)->Unit(benchmark::kMillisecond);
