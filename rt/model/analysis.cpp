@@ -65,19 +65,9 @@ std::vector<DampedMode> modes_of(const FemModel& m, const Mat& T, const Mat& Mr,
   std::vector<DampedMode> out;
   for (Eigen::Index j = 0; j < lam.size(); ++j) {
     const cdouble l = lam(j);
-    const double tol = 1e-9 * std::max(1.0, std::abs(l));
-    if (l.imag() < -tol) continue;
-    DampedMode d;
-    d.eigenvalue = std::abs(l.imag()) <= tol ? cdouble(l.real(), 0.0) : l;
-    d.damped_freq_hz = std::abs(d.eigenvalue.imag()) / (2 * kPi);
-    d.natural_freq_hz = std::abs(l) / (2 * kPi);
-    d.zeta = std::abs(l) > 0 ? -l.real() / std::abs(l) : 0.0;
-    CVec s = T.cast<cdouble>() * (sc.cwiseInverse().cast<cdouble>().asDiagonal() * V.col(j).head(n));
-    Eigen::Index imax = 0;
-    s.cwiseAbs().maxCoeff(&imax);
-    if (std::abs(s(imax)) > 0) s /= s(imax);
-    d.shape = s;
-    d.whirl = d.eigenvalue.imag() == 0.0 ? Whirl::None : classify(m, s);
+    if (l.imag() < -1e-9 * std::max(1.0, std::abs(l))) continue;
+    DampedMode d =
+        make_mode(m, l, T.cast<cdouble>() * (sc.cwiseInverse().cast<cdouble>().asDiagonal() * V.col(j).head(n)));
     out.push_back(std::move(d));
   }
   std::sort(out.begin(), out.end(), [](const DampedMode& a, const DampedMode& b) {
@@ -119,6 +109,30 @@ Mat pseudo_modal_basis(const FemModel& m, Boundary b, int per_plane) {
 
 CampbellResult campbell(const FemModel& m, Boundary b, const std::vector<double>& speeds_rpm,
                         int n_branches, int basis_modes) {
+  const Mat T = pseudo_modal_basis(m, b, basis_modes > 0 ? basis_modes : 2 * m.n_nodes());
+  const Mat Mr = T.transpose() * m.M * T, Kr = T.transpose() * m.K(b) * T,
+            Cr = T.transpose() * m.C(b) * T, Gr = T.transpose() * m.G * T;
+  return track_campbell(speeds_rpm, n_branches,
+                        [&](double w) { return modes_of(m, T, Mr, Cr + w * Gr, Kr, 0); });
+}
+
+DampedMode make_mode(const FemModel& m, cdouble l, CVec s) {
+  DampedMode d;
+  const double tol = 1e-9 * std::max(1.0, std::abs(l));
+  d.eigenvalue = std::abs(l.imag()) <= tol ? cdouble(l.real(), 0.0) : l;
+  d.damped_freq_hz = std::abs(d.eigenvalue.imag()) / (2 * kPi);
+  d.natural_freq_hz = std::abs(l) / (2 * kPi);
+  d.zeta = std::abs(l) > 0 ? -l.real() / std::abs(l) : 0.0;
+  Eigen::Index imax = 0;
+  s.cwiseAbs().maxCoeff(&imax);
+  if (std::abs(s(imax)) > 0) s /= s(imax);
+  d.shape = std::move(s);
+  d.whirl = d.eigenvalue.imag() == 0.0 ? Whirl::None : classify(m, d.shape);
+  return d;
+}
+
+CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branches,
+                              const std::function<std::vector<DampedMode>(double)>& modes_at) {
   if (speeds_rpm.empty()) throw ConfigError("/speeds_rpm", "must not be empty");
   for (size_t i = 0; i < speeds_rpm.size(); ++i) {
     if (!(speeds_rpm[i] >= 0) || !std::isfinite(speeds_rpm[i]))
@@ -127,10 +141,6 @@ CampbellResult campbell(const FemModel& m, Boundary b, const std::vector<double>
       throw ConfigError("/speeds_rpm/" + std::to_string(i), "speeds must be strictly ascending");
   }
   if (n_branches < 1) throw ConfigError("/n_branches", "must be >= 1");
-
-  const Mat T = pseudo_modal_basis(m, b, basis_modes > 0 ? basis_modes : 2 * m.n_nodes());
-  const Mat Mr = T.transpose() * m.M * T, Kr = T.transpose() * m.K(b) * T,
-            Cr = T.transpose() * m.C(b) * T, Gr = T.transpose() * m.G * T;
 
   CampbellResult res;
   res.speeds_rpm = speeds_rpm;
@@ -147,7 +157,10 @@ CampbellResult campbell(const FemModel& m, Boundary b, const std::vector<double>
     // the next speed): the pair splits into its whirl shapes while the
     // frequencies move by a relative ~1e-8.
     if (s == 0 && w == 0.0 && ns > 1) w = 1e-6 * speeds_rpm[1] * kRpmToRad;
-    auto all = modes_of(m, T, Mr, Cr + w * Gr, Kr, 0);
+    auto all = modes_at(w);
+    std::sort(all.begin(), all.end(), [](const DampedMode& a, const DampedMode& c) {
+      return a.damped_freq_hz < c.damped_freq_hz;
+    });
     std::vector<DampedMode> osc;
     for (auto& d : all)
       if (d.eigenvalue.imag() > 0 && osc.size() < nb + 4) osc.push_back(std::move(d));

@@ -29,6 +29,7 @@
 // (greedy on the largest MAC), so crossing branches keep their identity.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -82,6 +83,18 @@ struct CampbellResult {
 /// basis_modes <= 0 means the complete basis (all modes: the full model).
 CampbellResult campbell(const FemModel& model, Boundary b, const std::vector<double>& speeds_rpm,
                         int n_branches, int basis_modes = 24);
+
+/// The mode tracking of campbell() for any speed-dependent system whose
+/// modes can be given as displacement shapes in the model's DOFs (e.g. the
+/// rotor in closed loop with its AMB controller, rt/design/rotor):
+/// `modes_at(omega_rad_s)` returns the modes at a speed (any order; only
+/// those with Im lambda > 0 are tracked).
+CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branches,
+                              const std::function<std::vector<DampedMode>(double)>& modes_at);
+
+/// A DampedMode from an eigenvalue and its displacement shape (n_dof,
+/// normalised here), with frequency, damping and whirl filled in.
+DampedMode make_mode(const FemModel& model, cdouble eigenvalue, CVec displacement_shape);
 
 /// Projection basis of the pseudo-modal method: columns are the lowest
 /// `modes_per_plane` undamped planar modes of the x and of the y plane, laid
