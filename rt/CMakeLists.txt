@@ -26,6 +26,11 @@ amb_link(amb_model amb_core)
 amb_module(amb_design rt/design)
 amb_link(amb_design amb_core ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
 
+# Rotor-specific design (digital-loop plant, PID defaults, closed-loop
+# Campbell) on top of the generic design library and the model.
+amb_module(amb_rotor_design rt/design/rotor)
+amb_link(amb_rotor_design amb_design amb_model)
+
 amb_module(amb_bridge rt/bridge)
 amb_link(amb_bridge amb_core)
 

@@ -1,0 +1,150 @@
+// Riccati equations: TB01ID scaling, SB02OD, residual in original
+// coordinates, optional Newton correction. See riccati.hpp.
+#include "rt/design/riccati.hpp"
+
+#include "rt/design/detail.hpp"
+#include "rt/design/lyapunov.hpp"
+#include "rt/design/slicot.hpp"
+
+namespace amb::design {
+namespace {
+
+struct Checked {
+  Mat N;
+};
+
+Checked check_args(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N) {
+  detail::require_square(A, "/A");
+  const auto n = A.rows();
+  if (B.rows() != n) throw ConfigError("/B", "must have as many rows as A");
+  detail::require_finite(B, "/B");
+  const auto m = B.cols();
+  detail::require_dims(Q, n, n, "/Q");
+  detail::require_symmetric(Q, "/Q");
+  detail::require_dims(R, m, m, "/R");
+  detail::require_spd(R, "/R");
+  Checked c;
+  if (N.size() == 0) {
+    c.N = Mat::Zero(n, m);
+  } else {
+    detail::require_dims(N, n, m, "/N");
+    c.N = N;
+  }
+  return c;
+}
+
+constexpr double kNewtonThreshold = 1e-13;
+
+}  // namespace
+
+double care_residual(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N,
+                     const Mat& X) {
+  const Mat Nn = N.size() ? N : Mat::Zero(B.rows(), B.cols());
+  const Mat AtX = A.transpose() * X;
+  const Mat XA = X * A;
+  const Mat S = X * B + Nn;
+  const Mat G = S * R.ldlt().solve(S.transpose());
+  const Mat res = AtX + XA - G + Q;
+  const double den = AtX.norm() + XA.norm() + G.norm() + Q.norm();
+  return den > 0 ? res.norm() / den : res.norm();
+}
+
+double dare_residual(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N,
+                     const Mat& X) {
+  const Mat Nn = N.size() ? N : Mat::Zero(B.rows(), B.cols());
+  const Mat AtXA = A.transpose() * X * A;
+  const Mat S = A.transpose() * X * B + Nn;
+  const Mat Rt = R + B.transpose() * X * B;
+  const Mat G = S * Rt.ldlt().solve(S.transpose());
+  const Mat res = AtXA - X - G + Q;
+  const double den = AtXA.norm() + X.norm() + G.norm() + Q.norm();
+  return den > 0 ? res.norm() / den : res.norm();
+}
+
+RiccatiResult care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N_in) {
+  const Mat N = check_args(A, B, Q, R, N_in).N;
+  const Vec d = slicot::tb01id(A, B, detail::sqrt_factor(Q));
+  const Vec di = d.cwiseInverse();
+  // x = D xs:  As = D^-1 A D, Bs = D^-1 B, Qs = D Q D, Ns = D N, X = D^-1 Xs D^-1.
+  const Mat As = di.asDiagonal() * A * d.asDiagonal();
+  const Mat Bs = di.asDiagonal() * B;
+  const Mat Qs = d.asDiagonal() * Q * d.asDiagonal();
+  const Mat Ns = d.asDiagonal() * N;
+  const bool has_n = N_in.size() != 0 && N.norm() > 0;
+  auto sol = slicot::sb02od(slicot::Time::Continuous, As, Bs, Qs, R, has_n ? Ns : Mat());
+  RiccatiResult out;
+  out.X = di.asDiagonal() * sol.X * di.asDiagonal();
+  out.X = detail::symmetrized(out.X);
+  out.closed_loop_poles = sol.closed_loop_poles;
+  out.residual_rel = care_residual(A, B, Q, R, N, out.X);
+  if (out.residual_rel > kNewtonThreshold) {
+    // One Newton-Kleinman step: with K = R^-1 (XB + N)', Ac = A - B K, the
+    // correction E solves Ac' E + E Ac + Res(X) = 0 and X + E is quadratically
+    // closer. Solved in the scaled coordinates (congruence by D).
+    const Mat K = R.ldlt().solve((out.X * B + N).transpose());
+    const Mat Ac = A - B * K;
+    const Mat S = out.X * B + N;
+    const Mat res = A.transpose() * out.X + out.X * A - S * R.ldlt().solve(S.transpose()) + Q;
+    const Mat Acs = di.asDiagonal() * Ac * d.asDiagonal();
+    Mat ress = d.asDiagonal() * res * d.asDiagonal();
+    ress = detail::symmetrized(ress);  // residual is symmetric up to its own rounding
+    try {
+      // lyap solves M E + E M' + Q = 0; we need Ac' E + E Ac + res = 0 -> M = Ac'.
+      const Mat Es = lyap(Acs.transpose(), ress).X;
+      Mat X2 = out.X + di.asDiagonal() * Es * di.asDiagonal();
+      X2 = detail::symmetrized(X2);
+      const double r2 = care_residual(A, B, Q, R, N, X2);
+      if (r2 < out.residual_rel) {
+        out.X = X2;
+        out.residual_rel = r2;
+      }
+    } catch (const NumericError&) {
+      // keep the SB02OD solution; its residual is reported honestly
+    }
+  }
+  return out;
+}
+
+RiccatiResult dare(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N_in) {
+  const Mat N = check_args(A, B, Q, R, N_in).N;
+  const Vec d = slicot::tb01id(A, B, detail::sqrt_factor(Q));
+  const Vec di = d.cwiseInverse();
+  const Mat As = di.asDiagonal() * A * d.asDiagonal();
+  const Mat Bs = di.asDiagonal() * B;
+  const Mat Qs = d.asDiagonal() * Q * d.asDiagonal();
+  const Mat Ns = d.asDiagonal() * N;
+  const bool has_n = N_in.size() != 0 && N.norm() > 0;
+  auto sol = slicot::sb02od(slicot::Time::Discrete, As, Bs, Qs, R, has_n ? Ns : Mat());
+  RiccatiResult out;
+  out.X = di.asDiagonal() * sol.X * di.asDiagonal();
+  out.X = detail::symmetrized(out.X);
+  out.closed_loop_poles = sol.closed_loop_poles;
+  out.residual_rel = dare_residual(A, B, Q, R, N, out.X);
+  if (out.residual_rel > kNewtonThreshold) {
+    // Newton-Hewer step: K = (R + B'XB)^-1 (B'XA + N'), Ac = A - B K,
+    // Ac' E Ac - E + Res(X) = 0.
+    const Mat Rt = R + B.transpose() * out.X * B;
+    const Mat S = A.transpose() * out.X * B + N;
+    const Mat K = Rt.ldlt().solve(S.transpose());
+    const Mat Ac = A - B * K;
+    const Mat res = A.transpose() * out.X * A - out.X - S * Rt.ldlt().solve(S.transpose()) + Q;
+    const Mat Acs = di.asDiagonal() * Ac * d.asDiagonal();
+    Mat ress = d.asDiagonal() * res * d.asDiagonal();
+    ress = detail::symmetrized(ress);  // residual is symmetric up to its own rounding
+    try {
+      // dlyap solves M E M' - E + Q = 0; we need Ac' E Ac - E + res = 0 -> M = Ac'.
+      const Mat Es = dlyap(Acs.transpose(), ress).X;
+      Mat X2 = out.X + di.asDiagonal() * Es * di.asDiagonal();
+      X2 = detail::symmetrized(X2);
+      const double r2 = dare_residual(A, B, Q, R, N, X2);
+      if (r2 < out.residual_rel) {
+        out.X = X2;
+        out.residual_rel = r2;
+      }
+    } catch (const NumericError&) {
+    }
+  }
+  return out;
+}
+
+}  // namespace amb::design

@@ -1,0 +1,322 @@
+// The 10 kHz rig loop: lifecycle, interlocks, controller swaps, telemetry, and
+// the driver that runs it against a real or a virtual clock.
+//
+// Two pieces:
+//  - RigLoop is the tick body. One tick = take the newest command, maybe swap
+//    the controller (bumpless, rt/control/controller.hpp), read sensors, check
+//    interlocks, step the controller, write currents, push one telemetry frame.
+//    It holds everything preallocated at configure(); tick() is noexcept and
+//    allocation-free (tested with the counting allocator).
+//  - run_loop<Clock>() is the driver: sleep to the absolute deadline, tick,
+//    deadline += period; when a tick ends after the next deadline it counts the
+//    missed periods and skips ahead to the first future deadline (cyclictest).
+//    Wake latency and compute time go to preallocated histograms. The same
+//    template runs under MonotonicClock (real time) and VirtualClock (as fast
+//    as possible): one code path, only the clock differs (DESIGN.md §1).
+//
+// Lifecycle (explicit state machine, DESIGN.md §1):
+//   kUnconfigured --configure()--> kConfigured --levitate--> kLevitated
+//   kLevitated --levitate=false--> kConfigured
+//   kConfigured / kLevitated --interlock--> kFault (latched)
+//   kFault --clear request--> kLevitated if still levitating and asked to,
+//                             else kConfigured
+// In kConfigured the loop reads sensors and writes zero control current (rotor
+// resting on its touchdown bearings).
+//
+// Interlocks (DESIGN.md §3: safety lives in the loop) are evaluated every tick
+// on the frame just read, before the controller runs, so a trip acts on the
+// command of the same tick:
+//  - touchdown: |bearing displacement| > touchdown_clearance_m on any axis,
+//    armed once the rotor has lifted off (all |x| < liftoff_arm_fraction *
+//    clearance); not lifted off within liftoff_timeout_s is a fault too;
+//  - over-current: |measured coil current| > amplifier_limit_A;
+//  - watchdog: watchdog_overruns consecutive overrunning ticks;
+//  - invalid data: a backend error or a non-finite displacement or current;
+//  - the controller returning an error status.
+// A trip latches the first cause (and ORs every cause seen into a bit set),
+// commands speed zero, and hands the currents to the safe PID with the active
+// controller's integrator carried over (bumpless), retiring the active one.
+// Exception: without a valid measurement no controller can act, so a sensor
+// fault sets the control currents to zero (the rotor lands on its touchdown
+// bearings, which is what they are for).
+//
+// Threads: tick() runs on the loop thread only. configure() only while no
+// tick runs. command(), offer_controller(), collect_retired() and the
+// telemetry consumer belong to one daemon thread. status() and the counters
+// may be read from anywhere.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <thread>
+
+#include "rt/bridge/spsc_ring.hpp"
+#include "rt/bridge/triple_buffer.hpp"
+#include "rt/control/controller.hpp"
+#include "rt/loop/clock.hpp"
+#include "rt/loop/controller_mailbox.hpp"
+#include "rt/loop/histogram.hpp"
+#include "rt/loop/io_backend.hpp"
+#include "rt/loop/rt_policy.hpp"
+
+namespace amb::loop {
+
+enum class LifecycleState : std::uint8_t { kUnconfigured, kConfigured, kLevitated, kFault };
+
+enum class FaultCause : std::uint8_t {
+  kNone = 0,
+  kTouchdown,        ///< |x| beyond the touchdown clearance
+  kOverCurrent,      ///< |i| beyond the amplifier limit
+  kWatchdog,         ///< too many consecutive overruns
+  kSensorFault,      ///< read error or non-finite sensor data
+  kActuatorFault,    ///< write error
+  kControllerFault,  ///< controller returned an error
+  kLiftoffTimeout,   ///< not lifted off within the timeout
+};
+
+[[nodiscard]] constexpr std::uint32_t fault_bit(FaultCause c) noexcept {
+  return c == FaultCause::kNone ? 0u : (1u << static_cast<unsigned>(c));
+}
+const char* to_string(LifecycleState s) noexcept;
+const char* to_string(FaultCause c) noexcept;
+
+struct LoopConfig {
+  std::int64_t period_ns = 100'000;     ///< 10 kHz
+  double touchdown_clearance_m = 0.25e-3;
+  double amplifier_limit_A = 3.0;
+  int watchdog_overruns = 3;            ///< consecutive overruns that trip
+  double liftoff_arm_fraction = 0.5;    ///< touchdown interlock armed below this fraction of the clearance
+  double liftoff_timeout_s = 1.0;
+  std::size_t telemetry_capacity = 16384;  ///< frames (power of two), 1.6 s at 10 kHz
+  std::size_t retire_capacity = 16;
+
+  [[nodiscard]] double period_s() const noexcept { return static_cast<double>(period_ns) * 1e-9; }
+};
+
+/// Newest-wins command from the daemon. Requests that must not be lost when a
+/// newer command overwrites an older one are counters: the loop acts when the
+/// value differs from the last one it saw.
+struct LoopCommand {
+  bool levitate = false;
+  double speed_command_rad_s = 0.0;
+  std::uint64_t clear_fault_request = 0;  ///< increment to clear a latched fault
+};
+
+/// status_flags bits of a TelemetryFrame.
+enum TelemetryFlag : std::uint32_t {
+  kFlagSaturated = 1u << 0,   ///< controller output at a limit
+  kFlagFault = 1u << 1,       ///< a fault is latched
+  kFlagSwapped = 1u << 2,     ///< a new controller took over at this tick
+  kFlagOverrun = 1u << 3,     ///< the previous tick overran (periods were skipped)
+  kFlagLevitating = 1u << 4,  ///< control currents are being applied
+  kFlagTripped = 1u << 5,     ///< an interlock tripped in this tick
+  kFlagIoError = 1u << 6,     ///< a backend call failed in this tick
+  kFlagArmed = 1u << 7,       ///< touchdown interlock armed
+};
+
+/// One per tick, through the telemetry ring (drop + count when full).
+struct TelemetryFrame {
+  std::uint64_t tick = 0;
+  double t_s = 0.0;
+  double speed_rad_s = 0.0;
+  double speed_command_rad_s = 0.0;
+  std::array<double, kAxes> displacement_m{};            ///< bearing sensors A x, A y, B x, B y
+  std::array<double, kMonitoredChannels> monitored_m{};  ///< 3 planes x (x, y)
+  std::array<double, kAxes> current_A{};                 ///< commanded control currents
+  std::uint32_t controller_id = 0;
+  std::uint32_t status_flags = 0;
+  LifecycleState lifecycle = LifecycleState::kUnconfigured;
+  FaultCause fault_cause = FaultCause::kNone;
+};
+
+/// What the driver tells the body about timing.
+struct TickTiming {
+  std::int64_t tick = 0;              ///< scheduled tick index k (skipped ticks are not executed)
+  std::int64_t t_ns = 0;              ///< k * period, since the start of the run
+  std::uint32_t consecutive_overruns = 0;
+  bool overran = false;               ///< the previous executed tick overran
+};
+
+/// Thread-safe snapshot for /health.
+struct LoopStatus {
+  LifecycleState lifecycle = LifecycleState::kUnconfigured;
+  FaultCause fault_cause = FaultCause::kNone;
+  std::uint32_t fault_bits = 0;
+  std::uint32_t active_controller_id = 0;
+  std::uint64_t ticks = 0, swaps = 0, trips = 0, telemetry_dropped = 0;
+};
+
+class RigLoop {
+ public:
+  RigLoop() = default;
+  ~RigLoop();
+  RigLoop(const RigLoop&) = delete;
+  RigLoop& operator=(const RigLoop&) = delete;
+
+  // ---- configuration (not concurrently with tick) ----
+
+  /// Validates the configuration, allocates the rings and takes the safe PID
+  /// (the fallback of every trip, kind kPid) as the active controller.
+  /// kUnconfigured/kConfigured -> kConfigured. Throws ConfigError.
+  void configure(const LoopConfig& config, IoBackend& io, std::unique_ptr<control::Controller> safe_pid);
+
+  /// Throws ConfigError unless `c` fits this loop: sample time equal to the
+  /// period, every channel limit within +-amplifier_limit_A.
+  void validate_controller(const control::Controller& c) const;
+
+  // ---- daemon thread ----
+
+  void command(const LoopCommand& cmd) noexcept { commands_.write(cmd); }
+  /// validate_controller(), then hand over; takes effect at the start of the
+  /// next tick that accepts swaps (kConfigured or kLevitated, not kFault).
+  /// Returns false when a previously offered controller had not been taken
+  /// yet; it was superseded and has been deleted.
+  bool offer_controller(std::unique_ptr<control::Controller> c);
+  /// Deletes controllers the loop has retired.
+  std::size_t collect_retired() { return mailbox_ ? mailbox_->collect() : 0; }
+  bridge::SpscRing<TelemetryFrame>& telemetry() noexcept { return *telemetry_; }
+
+  // ---- any thread ----
+
+  [[nodiscard]] LoopStatus status() const noexcept;
+  [[nodiscard]] const LoopConfig& config() const noexcept { return config_; }
+
+  // ---- loop thread ----
+
+  /// One tick; see the header comment for the order of operations.
+  void tick(const TickTiming& timing) noexcept;
+
+  /// The controller in charge (loop thread, or while stopped).
+  [[nodiscard]] const control::Controller& active_controller() const noexcept { return *active_; }
+  [[nodiscard]] const control::Controller& safe_controller() const noexcept { return *safe_; }
+
+ private:
+  void trip(FaultCause cause, std::uint32_t& flags) noexcept;
+  void set_lifecycle(LifecycleState s) noexcept { lifecycle_.store(s, std::memory_order_relaxed); }
+  [[nodiscard]] LifecycleState lifecycle() const noexcept { return lifecycle_.load(std::memory_order_relaxed); }
+  static void bump(std::atomic<std::uint64_t>& a) noexcept {
+    a.store(a.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  }
+
+  LoopConfig config_{};
+  IoBackend* io_ = nullptr;
+  std::unique_ptr<control::Controller> safe_;
+  control::Controller* active_ = nullptr;  // == safe_.get() or owned by the loop
+  control::Controller* orphan_ = nullptr;  // retired but the queue was full (never expected)
+  std::unique_ptr<ControllerMailbox> mailbox_;
+  std::unique_ptr<bridge::SpscRing<TelemetryFrame>> telemetry_;
+  bridge::TripleBuffer<LoopCommand> commands_{};
+
+  // loop-thread state
+  LoopCommand cmd_{};
+  std::uint64_t clear_seen_ = 0;
+  bool levitating_ = false;
+  bool armed_ = false;
+  double liftoff_deadline_s_ = 0.0;
+  SensorFrame sensors_{};
+  CurrentFrame currents_{};
+  control::AxisVector y_ = control::AxisVector::Zero(), u_ = control::AxisVector::Zero();
+
+  // shared, relaxed
+  std::atomic<LifecycleState> lifecycle_{LifecycleState::kUnconfigured};
+  std::atomic<FaultCause> fault_cause_{FaultCause::kNone};
+  std::atomic<std::uint32_t> fault_bits_{0};
+  std::atomic<std::uint32_t> active_id_{0};
+  std::atomic<std::uint64_t> ticks_{0}, swaps_{0}, trips_{0};
+};
+
+// ---------------------------------------------------------------------------
+// The driver.
+
+/// Timing statistics of a run; written by the loop thread, readable anywhere.
+struct LoopStats {
+  LatencyHistogram wake_latency_ns;  ///< wake time - deadline
+  LatencyHistogram compute_ns;       ///< tick body duration (CLOCK_MONOTONIC, also under the virtual clock)
+  std::atomic<std::uint64_t> ticks{0};            ///< executed
+  std::atomic<std::uint64_t> overruns{0};         ///< ticks that ended after the next deadline
+  std::atomic<std::uint64_t> missed_periods{0};   ///< deadlines skipped
+  std::atomic<std::uint32_t> consecutive_overruns{0};
+  std::atomic<std::uint32_t> max_consecutive_overruns{0};
+};
+
+struct RunSummary {
+  std::int64_t ticks_executed = 0;
+  std::int64_t ticks_scheduled = 0;  ///< executed + skipped (may exceed n_ticks after a final overrun)
+  std::int64_t start_ns = 0;         ///< clock time of tick 0's deadline
+  std::int64_t end_ns = 0;           ///< deadline of the tick after the last one: start + scheduled * period
+};
+
+/// Runs `body.tick()` on the deadlines start, start + P, ... for the tick
+/// indices first_tick .. first_tick + n_ticks - 1 (tick time t = k P, so a run
+/// can continue where a previous one stopped), or until `*stop` becomes true.
+/// Body needs `void tick(const TickTiming&) noexcept`. Never allocates.
+template <class Clock, class Body>
+RunSummary run_loop(Clock& clock, Body& body, std::int64_t period_ns, std::int64_t n_ticks, LoopStats& stats,
+                    const std::atomic<bool>* stop = nullptr, std::int64_t first_tick = 0) noexcept {
+  auto bump = [](auto& a, auto by) { a.store(a.load(std::memory_order_relaxed) + by, std::memory_order_relaxed); };
+  RunSummary r;
+  r.start_ns = clock.now_ns();
+  std::int64_t next = r.start_ns;
+  std::int64_t k = first_tick;
+  const std::int64_t end_tick = first_tick + n_ticks;
+  std::uint32_t consecutive = 0;
+  bool overran = false;
+  while (k < end_tick) {
+    if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
+    clock.sleep_until(next);
+    stats.wake_latency_ns.record(clock.now_ns() - next);
+    const std::int64_t c0 = monotonic_now_ns();
+    body.tick(TickTiming{k, k * period_ns, consecutive, overran});
+    stats.compute_ns.record(monotonic_now_ns() - c0);
+    bump(stats.ticks, std::uint64_t{1});
+    ++r.ticks_executed;
+    ++k;
+    next += period_ns;
+    const std::int64_t now = clock.now_ns();
+    if (now > next) {
+      // Late for the next deadline: skip every deadline already in the past.
+      const std::int64_t missed = (now - next + period_ns - 1) / period_ns;
+      k += missed;
+      next += missed * period_ns;
+      ++consecutive;
+      overran = true;
+      bump(stats.overruns, std::uint64_t{1});
+      bump(stats.missed_periods, static_cast<std::uint64_t>(missed));
+      if (consecutive > stats.max_consecutive_overruns.load(std::memory_order_relaxed))
+        stats.max_consecutive_overruns.store(consecutive, std::memory_order_relaxed);
+    } else {
+      consecutive = 0;
+      overran = false;
+    }
+    stats.consecutive_overruns.store(consecutive, std::memory_order_relaxed);
+  }
+  r.ticks_scheduled = k - first_tick;
+  r.end_ns = r.start_ns + r.ticks_scheduled * period_ns;
+  return r;
+}
+
+struct RealtimeRun {
+  RtPolicyReport policy;
+  RunSummary summary;
+};
+
+/// Starts a thread, applies `policy` to it, runs `body` under MonotonicClock
+/// for `n_ticks` periods (or until *stop), joins and returns what policy was
+/// obtained and the summary. Blocks the caller; allocation happens only
+/// before the first tick (thread creation, policy report).
+template <class Body>
+RealtimeRun run_realtime(Body& body, std::int64_t period_ns, std::int64_t n_ticks, const RtPolicyRequest& policy,
+                         LoopStats& stats, const std::atomic<bool>* stop = nullptr) {
+  RealtimeRun out;
+  std::thread t([&] {
+    out.policy = apply_rt_policy(policy);
+    MonotonicClock clock;
+    out.summary = run_loop(clock, body, period_ns, n_ticks, stats, stop);
+  });
+  t.join();
+  return out;
+}
+
+}  // namespace amb::loop
