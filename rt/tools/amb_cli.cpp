@@ -16,6 +16,8 @@
 #include <vector>
 
 #include "rt/core/error.hpp"
+#include "rt/design/rotor/rotor_plant.hpp"
+#include "rt/tools/codec/design_commands.hpp"
 #include "rt/tools/codec/model_commands.hpp"
 #include "rt/tools/codec/schema.hpp"
 
@@ -34,11 +36,20 @@ commands (model core):
   update      model updating from measured natural frequencies (request: parameters, measured)
   reduce      per-plane modal state-space model, paper Eq. 4 (--modes N, --zeta Z, --force-at POS_M)
 
+commands (controller design; request: schema/design_request.schema.json):
+  design-pid  the PID controller file with its checks (--kp --ki --kd apply to every AMB)
+  design-lqg  PID + parallel LQG (--lqg LQG1|LQG2, --reduced-order N), or an LQG for any stable
+              continuous plant (--plant FILE with q_mod, r, re in the request)
+  check       closed-loop poles, margins and ISO 14839-3 zone of --controller FILE on the rig
+              plant (or on --plant FILE); exit status 5 when the loop is unstable
+  campbell-cl Campbell diagram of the rotor in closed loop with its PID (paper Fig. 9)
+
 options:
   --request FILE|-   request JSON (schema/model_request.schema.json); flags override its fields
   --rotor FILE       rotor description JSON (schema/rotor.schema.json)
   --preset NAME      paper-rig | paper-rig-nominal
   --boundary B       free-free | supported | amb-levitated
+  --delay-samples X  computation delay of the digital loop, samples (design commands)
   --out FILE         write the result there instead of stdout
 )";
 
@@ -95,11 +106,14 @@ int main(int argc, char** argv) {
   const std::string cmd = args[0];
   std::string out_path;
   try {
-    bool known = false;
+    bool known = false, design = false;
     for (const auto& n : amb::codec::model_command_names()) known |= n == cmd;
+    for (const auto& n : amb::codec::design_command_names()) design |= n == cmd;
+    known |= design;
     if (!known) throw UsageError("unknown command '" + cmd + "' (see amb --help)");
     json req = json::object();
     json over = json::object();
+    json pid_flags = json::object();
     for (size_t i = 1; i < args.size(); ++i) {
       const std::string& a = args[i];
       auto value = [&]() -> std::string {
@@ -133,7 +147,13 @@ int main(int argc, char** argv) {
         const auto p = split(value(), ':');
         if (p.size() != 2) throw UsageError("--op-range takes MIN:MAX");
         over["operating_range_rpm"] = {number(p[0], a), number(p[1], a)};
-      } else if (a == "--out") out_path = value();
+      } else if (a == "--controller") over["controller"] = amb::codec::parse_json(read_file(value(), a));
+      else if (a == "--plant") over["plant"] = amb::codec::parse_json(read_file(value(), a));
+      else if (a == "--lqg") over["lqg"]["preset"] = value();
+      else if (a == "--reduced-order") over["lqg"]["reduced_order"] = static_cast<int>(number(value(), a));
+      else if (a == "--delay-samples") over["loop"]["computation_delay_samples"] = number(value(), a);
+      else if (a == "--kp" || a == "--ki" || a == "--kd") pid_flags[a.substr(2)] = number(value(), a);
+      else if (a == "--out") out_path = value();
       else throw UsageError("unknown option '" + a + "' (see amb --help)");
     }
     if (!req.is_object()) throw amb::ConfigError("", "the request must be a JSON object");
@@ -142,8 +162,21 @@ int main(int argc, char** argv) {
       if (it.key() == "preset") req.erase("rotor");
       req[it.key()] = it.value();
     }
-    if (!req.contains("rotor") && !req.contains("preset")) req["preset"] = "paper-rig";
-    const json result = amb::codec::run_model_command(cmd, req);
+    if (!pid_flags.empty()) {
+      // The same gains on every AMB; unspecified ones from the request's first PID or the default.
+      json base;
+      if (req.contains("pid") && !req["pid"].empty()) {
+        base = req["pid"][0];
+      } else {
+        const auto d = amb::design::rotor::paper_rig_pid().front();
+        base = {{"kp", d.kp}, {"ki", d.ki}, {"kd", d.kd}, {"derivative_cutoff_hz", d.derivative_cutoff_hz},
+                {"output_limit", d.output_limit}};
+      }
+      for (auto it = pid_flags.begin(); it != pid_flags.end(); ++it) base[it.key()] = it.value();
+      req["pid"] = json::array({base});  // one entry: the same gains on every AMB
+    }
+    if (!req.contains("rotor") && !req.contains("preset") && !req.contains("plant")) req["preset"] = "paper-rig";
+    const json result = design ? amb::codec::run_design_command(cmd, req) : amb::codec::run_model_command(cmd, req);
     if (out_path.empty()) {
       std::cout << result.dump(2) << "\n";
     } else {
@@ -151,6 +184,7 @@ int main(int argc, char** argv) {
       if (!f) throw amb::ConfigError("", "--out: cannot write '" + out_path + "'");
       f << result.dump(2) << "\n";
     }
+    if (cmd == "check" && !result.value("stable", false)) return 5;
     return 0;
   } catch (const UsageError& e) {
     problem("Bad command line", e.what(), "", 400);
