@@ -52,7 +52,7 @@ file(GLOB _codec_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/rt/tools/codec/*.c
 add_library(amb_codec STATIC ${_codec_srcs} ${CMAKE_BINARY_DIR}/generated/schemas.cpp)
 target_include_directories(amb_codec PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(amb_codec SYSTEM PUBLIC ${VALIJSON_INCLUDE_DIR})
-target_link_libraries(amb_codec PUBLIC amb_model amb_rotor_design nlohmann_json::nlohmann_json
+target_link_libraries(amb_codec PUBLIC amb_model amb_rotor_design amb_io nlohmann_json::nlohmann_json
   PRIVATE amb_warnings)
 
 # Schemas are embedded at build time so the binaries need no data files.

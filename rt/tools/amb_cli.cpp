@@ -19,6 +19,7 @@
 #include "rt/design/rotor/rotor_plant.hpp"
 #include "rt/tools/codec/design_commands.hpp"
 #include "rt/tools/codec/model_commands.hpp"
+#include "rt/tools/codec/rig_command.hpp"
 #include "rt/tools/codec/schema.hpp"
 
 using nlohmann::json;
@@ -43,6 +44,11 @@ commands (controller design; request: schema/design_request.schema.json):
   check       closed-loop poles, margins and ISO 14839-3 zone of --controller FILE on the rig
               plant (or on --plant FILE); exit status 5 when the loop is unstable
   campbell-cl Campbell diagram of the rotor in closed loop with its PID (paper Fig. 9)
+
+commands (rig loop; request: schema/rig_request.schema.json):
+  rig         run the 10 kHz loop on the simulated rig and print its statistics
+              (--seconds S, --mode virtual|realtime, --engine linear|nonlinear, --speed-rpm X,
+               --controller FILE, --unbalance-kgm ME)
 
 options:
   --request FILE|-   request JSON (schema/model_request.schema.json); flags override its fields
@@ -109,7 +115,7 @@ int main(int argc, char** argv) {
     bool known = false, design = false;
     for (const auto& n : amb::codec::model_command_names()) known |= n == cmd;
     for (const auto& n : amb::codec::design_command_names()) design |= n == cmd;
-    known |= design;
+    known |= design || cmd == "rig";
     if (!known) throw UsageError("unknown command '" + cmd + "' (see amb --help)");
     json req = json::object();
     json over = json::object();
@@ -153,6 +159,10 @@ int main(int argc, char** argv) {
       else if (a == "--reduced-order") over["lqg"]["reduced_order"] = static_cast<int>(number(value(), a));
       else if (a == "--delay-samples") over["loop"]["computation_delay_samples"] = number(value(), a);
       else if (a == "--kp" || a == "--ki" || a == "--kd") pid_flags[a.substr(2)] = number(value(), a);
+      else if (a == "--seconds") over["seconds"] = number(value(), a);
+      else if (a == "--mode") over["mode"] = value();
+      else if (a == "--engine") over["engine"] = value();
+      else if (a == "--unbalance-kgm") over["unbalance_kg_m"] = number(value(), a);
       else if (a == "--out") out_path = value();
       else throw UsageError("unknown option '" + a + "' (see amb --help)");
     }
@@ -175,8 +185,11 @@ int main(int argc, char** argv) {
       for (auto it = pid_flags.begin(); it != pid_flags.end(); ++it) base[it.key()] = it.value();
       req["pid"] = json::array({base});  // one entry: the same gains on every AMB
     }
-    if (!req.contains("rotor") && !req.contains("preset") && !req.contains("plant")) req["preset"] = "paper-rig";
-    const json result = design ? amb::codec::run_design_command(cmd, req) : amb::codec::run_model_command(cmd, req);
+    if (cmd != "rig" && !req.contains("rotor") && !req.contains("preset") && !req.contains("plant"))
+      req["preset"] = "paper-rig";
+    const json result = cmd == "rig" ? amb::codec::run_rig(req)
+                        : design     ? amb::codec::run_design_command(cmd, req)
+                                     : amb::codec::run_model_command(cmd, req);
     if (out_path.empty()) {
       std::cout << result.dump(2) << "\n";
     } else {

@@ -1,0 +1,72 @@
+// The whole 10 kHz tick on the simulated paper rig: SimBackend (linear
+// pseudo-modal plant with gyroscopics, unbalance, amplifier and sensor lags,
+// one sample of delay) + PID + a 6-state LQG per plane (12 states for both
+// planes) in parallel + interlocks + telemetry push. As fast as possible.
+#include <benchmark/benchmark.h>
+
+#include "rt/design/rotor/paper_lqg.hpp"
+#include "rt/io/sim_backend.hpp"
+#include "rt/loop/loop.hpp"
+#include "rt/model/fem.hpp"
+#include "rt/model/presets.hpp"
+#include "rt/tools/codec/rig_command.hpp"
+
+namespace {
+
+using namespace amb;
+
+struct Bench {
+  io::SimBackend backend;
+  loop::RigLoop rig;
+  std::int64_t k = 0;
+  std::vector<loop::TelemetryFrame> sink = std::vector<loop::TelemetryFrame>(4096);
+
+  static io::SimBackendConfig config() {
+    io::SimBackendConfig sc;
+    sc.rotor = model::paper_rig();
+    const auto l = design::rotor::paper_rig_loop();
+    sc.chain.amplifier_bandwidth_hz = l.amplifier_bandwidth_hz;
+    sc.chain.sensor_bandwidth_hz = l.sensor_bandwidth_hz;
+    sc.chain.delay_s = l.computation_delay_samples * l.ts_s;
+    sc.plant.unbalance.push_back({model::assemble(sc.rotor).disk_nodes.front(), 1e-5, 0.0});
+    sc.speed.source = plant::SpeedProfileConfig::Source::kCommand;
+    return sc;
+  }
+
+  explicit Bench(bool with_lqg) : backend(config()) {
+    codec::ControllerFile f;
+    f.kind = "pid";
+    f.ts_s = 1e-4;
+    f.pid = design::rotor::paper_rig_pid();
+    if (with_lqg) {
+      const auto m = model::assemble(model::paper_rig());
+      const auto l = design::rotor::paper_rig_loop();
+      design::rotor::RotorLqgOptions o;
+      o.preset = design::rotor::LqgPreset::Lqg1;
+      const auto d = design::rotor::design_rotor_lqg(design::rotor::plane_plant(m, l), f.pid, o, l);
+      f.kind = "pid+lqg";
+      f.state_space = d.lqg.controller_discrete;
+    }
+    rig.configure(loop::LoopConfig{}, backend, codec::rt_controller(f, 1));
+    loop::LoopCommand c;
+    c.levitate = true;
+    c.speed_command_rad_s = 100.0;
+    rig.command(c);
+  }
+  void tick() {
+    rig.tick(loop::TickTiming{k, k * 100'000, 0, false});
+    ++k;
+    if ((k & 1023) == 0) rig.telemetry().pop_bulk(sink.data(), sink.size());
+  }
+};
+
+void BM_RigTick(benchmark::State& st) {
+  Bench b(st.range(0) != 0);
+  for (int i = 0; i < 2000; ++i) b.tick();  // lift-off
+  for (auto _ : st) b.tick();
+  st.counters["plant_states"] = b.backend.n_states();
+  st.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_RigTick)->Arg(0)->Arg(1)->ArgNames({"lqg"})->Unit(benchmark::kNanosecond);
+
+}  // namespace

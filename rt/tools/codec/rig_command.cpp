@@ -1,0 +1,200 @@
+#include "rt/tools/codec/rig_command.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include "rt/core/error.hpp"
+#include "rt/design/rotor/rotor_plant.hpp"
+#include "rt/io/sim_backend.hpp"
+#include "rt/loop/loop.hpp"
+#include "rt/model/fem.hpp"
+#include "rt/tools/codec/model_commands.hpp"
+#include "rt/tools/codec/schema.hpp"
+
+namespace amb::codec {
+
+using nlohmann::json;
+
+DiscreteStateSpace plane_to_loop_layout(const DiscreteStateSpace& p) {
+  if (p.n_inputs() != 2 || p.n_outputs() != 2)
+    throw ConfigError("/controller/state_space", "a plane controller maps 2 sensors to 2 currents");
+  const Eigen::Index n = p.n_states();
+  DiscreteStateSpace s;
+  s.ts_s = p.ts_s;
+  s.A = Mat::Zero(2 * n, 2 * n);
+  s.B = Mat::Zero(2 * n, 4);
+  s.C = Mat::Zero(4, 2 * n);
+  s.D = Mat::Zero(4, 4);
+  const int ch[2][2] = {{0, 2}, {1, 3}};  // plane x: A x, B x; plane y: A y, B y
+  for (int plane = 0; plane < 2; ++plane) {
+    const Eigen::Index o = plane * n;
+    s.A.block(o, o, n, n) = p.A;
+    for (int a = 0; a < 2; ++a) {
+      s.B.block(o, ch[plane][a], n, 1) = p.B.col(a);
+      s.C.block(ch[plane][a], o, 1, n) = p.C.row(a);
+      for (int b = 0; b < 2; ++b) s.D(ch[plane][a], ch[plane][b]) = p.D(a, b);
+    }
+  }
+  return s;
+}
+
+namespace {
+
+control::PidConfig rt_pid(const std::vector<design::PidAxis>& pid, double ts) {
+  if (pid.size() != 2) throw ConfigError("/controller/pid", "the rig has two AMBs: give two PIDs (or one for both)");
+  control::PidConfig c;
+  c.ts_s = ts;
+  for (int axis = 0; axis < 4; ++axis) {
+    const auto& p = pid[static_cast<size_t>(axis / 2)];  // A x, A y -> AMB 1; B x, B y -> AMB 2
+    auto& a = c.axis[static_cast<size_t>(axis)];
+    a.kp_A_per_m = p.kp;
+    a.ki_A_per_m_s = p.ki;
+    a.kd_A_s_per_m = p.kd;
+    a.derivative_cutoff_hz = p.derivative_cutoff_hz;
+    a.u_min_A = -p.output_limit;
+    a.u_max_A = p.output_limit;
+  }
+  return c;
+}
+
+json histogram_json(const loop::LatencyHistogram& h) {
+  return {{"p50", h.percentile(0.5)}, {"p99", h.percentile(0.99)}, {"max", h.max()}};
+}
+
+}  // namespace
+
+std::unique_ptr<control::Controller> rt_controller(const ControllerFile& f, std::uint32_t id) {
+  std::vector<design::PidAxis> pid = f.pid;
+  if (pid.size() == 1) pid.push_back(pid.front());
+  const auto cfg = rt_pid(pid, f.ts_s);
+  if (!f.state_space) return std::make_unique<control::Controller>(control::make_pid_controller(id, cfg));
+  control::OutputLimits lim;
+  for (int i = 0; i < 4; ++i) {
+    lim.u_min_A[i] = cfg.axis[static_cast<size_t>(i)].u_min_A;
+    lim.u_max_A[i] = cfg.axis[static_cast<size_t>(i)].u_max_A;
+  }
+  DiscreteStateSpace ss = f.state_space->n_inputs() == 2 ? plane_to_loop_layout(*f.state_space) : *f.state_space;
+  ss.ts_s = f.ts_s;
+  return std::make_unique<control::Controller>(control::make_parallel_controller(id, cfg, ss, lim));
+}
+
+json run_rig(const json& req) {
+  validate_schema("rig_request", req);
+  const double seconds = req.value("seconds", 1.0);
+  const bool realtime = req.value("mode", std::string("virtual")) == "realtime";
+  json mreq = json::object();
+  if (req.contains("rotor")) mreq["rotor"] = req.at("rotor");
+  else mreq["preset"] = req.value("preset", std::string("paper-rig"));
+  const model::RotorDescription rotor = request_rotor(mreq);
+
+  const auto loop_design = design::rotor::paper_rig_loop();
+  io::SimBackendConfig sc;
+  sc.engine = req.value("engine", std::string("linear")) == "nonlinear" ? io::SimBackendConfig::Engine::kNonlinear
+                                                                         : io::SimBackendConfig::Engine::kLinear;
+  sc.rotor = rotor;
+  sc.plant.ts_s = loop_design.ts_s;
+  sc.chain.amplifier_bandwidth_hz = loop_design.amplifier_bandwidth_hz;
+  sc.chain.sensor_bandwidth_hz = loop_design.sensor_bandwidth_hz;
+  sc.chain.delay_s = loop_design.computation_delay_samples * loop_design.ts_s;
+  sc.chain.noise_rms_m = req.value("noise_rms_m", 0.0);
+  sc.chain.noise_seed = req.value("seed", 1u);
+  const double speed_rad_s = req.value("speed_rpm", 0.0) * 2 * kPi / 60;
+  sc.speed.source = plant::SpeedProfileConfig::Source::kCommand;
+  sc.speed.max_accel_rad_s2 = 200.0;
+  if (req.value("unbalance_kg_m", 0.0) > 0) {
+    const auto m = model::assemble(rotor);
+    if (m.disk_nodes.empty()) throw ConfigError("/unbalance_kg_m", "the rotor has no disk to put it on");
+    sc.plant.unbalance.push_back({m.disk_nodes.front(), req.at("unbalance_kg_m").get<double>(), 0.0});
+  }
+  io::SimBackend backend(sc);
+
+  ControllerFile cf;
+  if (req.contains("controller")) {
+    cf = controller_from_json(req.at("controller"), "/controller");
+  } else {
+    cf.kind = "pid";
+    cf.ts_s = loop_design.ts_s;
+    cf.pid = design::rotor::paper_rig_pid();
+  }
+  if (std::abs(cf.ts_s - loop_design.ts_s) > 1e-12)
+    throw ConfigError("/controller/ts_s", "the rig runs at " + std::to_string(loop_design.ts_s) + " s");
+
+  loop::LoopConfig lc;
+  lc.period_ns = static_cast<std::int64_t>(std::llround(loop_design.ts_s * 1e9));
+  loop::RigLoop rig;
+  rig.configure(lc, backend, rt_controller(cf, 1));
+  loop::LoopCommand cmd;
+  cmd.levitate = true;
+  cmd.speed_command_rad_s = speed_rad_s;
+  rig.command(cmd);
+
+  const std::int64_t n_ticks = static_cast<std::int64_t>(std::llround(seconds / loop_design.ts_s));
+  loop::LoopStats stats;
+  std::atomic<bool> done{false};
+  // The telemetry consumer: off the loop thread, as in the daemon.
+  std::array<double, 4> max_abs{};
+  std::array<double, 3> max_orbit{};
+  std::uint64_t frames = 0;
+  std::thread consumer([&] {
+    std::vector<loop::TelemetryFrame> buf(1024);
+    auto drain = [&] {
+      while (std::size_t n = rig.telemetry().pop_bulk(buf.data(), buf.size())) {
+        frames += n;
+        for (std::size_t i = 0; i < n; ++i) {
+          const auto& f = buf[i];
+          if (f.t_s < 0.2) continue;  // lift-off transient
+          for (int c = 0; c < 4; ++c) max_abs[static_cast<size_t>(c)] = std::max(max_abs[static_cast<size_t>(c)], std::abs(f.displacement_m[static_cast<size_t>(c)]));
+          for (int p = 0; p < 3; ++p)
+            max_orbit[static_cast<size_t>(p)] = std::max(max_orbit[static_cast<size_t>(p)], std::hypot(f.monitored_m[static_cast<size_t>(2 * p)], f.monitored_m[static_cast<size_t>(2 * p + 1)]));
+        }
+      }
+    };
+    while (!done.load(std::memory_order_acquire)) {
+      drain();
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    drain();
+  });
+  json policy;
+  loop::RunSummary summary;
+  if (realtime) {
+    loop::RtPolicyRequest pr;
+    pr.cpu = req.value("cpu", -1);
+    pr.priority = req.value("priority", 80);
+    const auto run = loop::run_realtime(rig, lc.period_ns, n_ticks, pr, stats);
+    summary = run.summary;
+    policy = {{"policy", run.policy.policy}, {"priority", run.policy.priority}, {"cpu", run.policy.cpu},
+              {"memory_locked", run.policy.memory_locked}, {"summary", run.policy.summary()},
+              {"sched_error", run.policy.sched_error}, {"mlock_error", run.policy.mlock_error}};
+  } else {
+    loop::VirtualClock clock;
+    summary = loop::run_loop(clock, rig, lc.period_ns, n_ticks, stats);
+    policy = {{"policy", "virtual clock (as fast as possible)"}};
+  }
+  done.store(true, std::memory_order_release);
+  consumer.join();
+  rig.collect_retired();
+  const auto st = rig.status();
+  json out;
+  out["mode"] = realtime ? "realtime" : "virtual";
+  out["seconds"] = seconds;
+  out["ticks_executed"] = summary.ticks_executed;
+  out["ticks_scheduled"] = summary.ticks_scheduled;
+  out["overruns"] = stats.overruns.load();
+  out["missed_periods"] = stats.missed_periods.load();
+  out["max_consecutive_overruns"] = stats.max_consecutive_overruns.load();
+  out["wake_latency_ns"] = histogram_json(stats.wake_latency_ns);
+  out["compute_ns"] = histogram_json(stats.compute_ns);
+  out["policy"] = policy;
+  out["lifecycle"] = loop::to_string(st.lifecycle);
+  out["fault"] = loop::to_string(st.fault_cause);
+  out["telemetry"] = {{"frames", frames}, {"dropped", st.telemetry_dropped}};
+  out["max_abs_sensor_um"] = {max_abs[0] * 1e6, max_abs[1] * 1e6, max_abs[2] * 1e6, max_abs[3] * 1e6};
+  out["max_orbit_radius_um"] = {{"amb1", max_orbit[0] * 1e6}, {"disk", max_orbit[1] * 1e6}, {"amb2", max_orbit[2] * 1e6}};
+  out["plant_states"] = backend.n_states();
+  out["controller"] = cf.kind;
+  return out;
+}
+
+}  // namespace amb::codec
