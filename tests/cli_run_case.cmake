@@ -1,3 +1,4 @@
+cmake_minimum_required(VERSION 3.25)  # policies NEW (CMP0054: quoted arguments are not variables)
 # Helper: run the amb CLI with ARGS, capture stdout/stderr/exit code.
 function(amb_run out_var err_var rc_var)
   execute_process(COMMAND ${AMB} ${ARGN} OUTPUT_VARIABLE o ERROR_VARIABLE e RESULT_VARIABLE r)

@@ -63,6 +63,7 @@ struct PidAxisConfig {
   double setpoint_m = 0.0;         ///< reference position r
   double u_min_A = -1.0;           ///< output limits, u_min < u_max
   double u_max_A = 1.0;
+  bool tustin_derivative = false;  ///< derivative filter by Tustin (else backward Euler)
 };
 
 struct PidConfig {
@@ -122,8 +123,16 @@ inline PidParams make_pid_params(const PidConfig& cfg) {
     a.kp = c.kp_A_per_m;
     a.ki_ts = c.ki_A_per_m_s * cfg.ts_s;
     a.kd = c.kd_A_s_per_m;
-    a.rate_a = tau / (tau + cfg.ts_s);
-    a.rate_b = 1.0 / (tau + cfg.ts_s);
+    if (c.tustin_derivative) {
+      // s/(1 + s tau) by Tustin: the same recursion with other coefficients
+      // (rt/design/pid.hpp documents both; design and RT must agree).
+      if (!(cfg.ts_s < 2.0 * tau)) throw ConfigError(at + "derivative_cutoff_hz", "Tustin needs the cutoff below 1/(pi T)");
+      a.rate_a = (2.0 * tau - cfg.ts_s) / (2.0 * tau + cfg.ts_s);
+      a.rate_b = 2.0 / (2.0 * tau + cfg.ts_s);
+    } else {
+      a.rate_a = tau / (tau + cfg.ts_s);
+      a.rate_b = 1.0 / (tau + cfg.ts_s);
+    }
     a.setpoint_m = c.setpoint_m;
     a.u_min_A = c.u_min_A;
     a.u_max_A = c.u_max_A;

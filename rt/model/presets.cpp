@@ -22,12 +22,12 @@ RotorDescription paper_rig_nominal() {
     d.diametral_inertia_kg_m2 = m * (D * D + di * di) / 16.0 + m * h * h / 12.0;
     r.disks.push_back(d);
   }
-  // Laminated AMB rotor sleeves 36 mm x 45 mm centred on the actuators; the
+  // Laminated AMB rotor sleeves 30 mm x 50 mm centred on the actuators; the
   // lamination stack adds mass but little bending stiffness, so the nominal
   // effective diameter is the shaft's own (updating raises it if the test
   // says so).
-  r.sleeves.push_back({"amb1-rotor", 0.0875, 0.045, 0.036, 0.010, "steel", 0.012});
-  r.sleeves.push_back({"amb2-rotor", 0.4675, 0.045, 0.036, 0.010, "steel", 0.012});
+  r.sleeves.push_back({"amb1-rotor", 0.085, 0.050, 0.030, 0.010, "steel", 0.012});
+  r.sleeves.push_back({"amb2-rotor", 0.465, 0.050, 0.030, 0.010, "steel", 0.012});
   // The coupling half-hub that stays on the rotor.
   r.point_masses.push_back({"coupling-hub", 0.0, 0.030});
   Coupling c;
@@ -80,10 +80,10 @@ RotorDescription paper_rig() {
   // Result of update_model(paper_rig_nominal(), paper_update_parameters(),
   // paper_impulse_test()); tests/unit/rt/model/presets_test.cpp re-runs it.
   RotorDescription r = paper_rig_nominal();
-  r.sleeves[0].effective_diameter_m = 0.0116303109;
-  r.sleeves[1].effective_diameter_m = 0.0103761494;
-  r.disks[0].mass_kg = 0.324584259;
-  r.disks[0].diametral_inertia_kg_m2 = 0.000249136026;
+  r.sleeves[0].effective_diameter_m = 0.010701869;
+  r.sleeves[1].effective_diameter_m = 0.0100000000;  // at its lower bound: no stiffening
+  r.disks[0].mass_kg = 0.360362278;
+  r.disks[0].diametral_inertia_kg_m2 = 0.00024887163;
   return r;
 }
 

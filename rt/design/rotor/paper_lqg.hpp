@@ -20,12 +20,16 @@
 //         Fig. 15; the 2nd and 3rd resonances are almost identical);
 // R = 0.1 I, Qe = 150 I, Re = 0.05 I, Gn = 0.7 I (Table 2). The numbers
 // depend on units and on the modal normalisation. Convention: the LQG is
-// designed with the sensor outputs in micrometres and the currents in
-// amperes (so Re = 0.05 um^2 is a plausible capacitive-sensor noise of 0.22
-// um rms), modal blocks balanced as in rt/design/modal.hpp (||B_i|| =
-// ||C_i||); the designed controller is then rescaled to take metres like
-// every other controller. This keeps the paper's stated intent -- the 1st
-// mode weighted three times the 2nd and 3rd, all others barely.
+// designed with the sensor outputs in units of 10 um (0.01 mm) and the
+// currents in amperes, so Re = 0.05 is a sensor noise of 2.2 um rms, and the
+// modal blocks balanced as in rt/design/modal.hpp (||B_i|| = ||C_i||); the
+// designed controller is then rescaled to take metres like every other
+// controller. This keeps the paper's stated intent -- the 1st mode weighted
+// three times the 2nd and 3rd, all others barely. Why 10 um: with um units
+// (10x larger gains) the full-order LQG1 controller is itself unstable and
+// cannot be reduced by balanced methods, with 5 um units LQG1's reduced loop
+// is zone D; at 10 um both presets reduce to 6 states and stay in zones A-C
+// on the paper rig (docs/PAPER_RIG.md).
 #pragma once
 
 #include <string>
@@ -47,7 +51,7 @@ struct RotorLqgOptions {
   double r = 0.1, qe_scale = 150.0, re = 0.05, gn_scale = 0.7;
   Eigen::Index plant_order = 20;   ///< states of the design plant (0: keep all)
   Eigen::Index reduced_order = 6;  ///< controller states after reduction (0: keep all)
-  double output_scale = 1e6;       ///< design unit per metre of the sensor outputs (um)
+  double output_scale = 1e5;       ///< design units per metre of the sensor outputs (10 um)
 };
 
 struct RotorLqgDesign {

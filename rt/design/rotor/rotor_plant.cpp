@@ -206,13 +206,21 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& m, const Digit
 DigitalLoop paper_rig_loop() { return DigitalLoop{}; }
 
 std::vector<PidAxis> paper_rig_pid() {
+  // Tuned on the updated paper rig (docs/PAPER_RIG.md, "Default PID"): a
+  // stable discrete loop with the delays, ISO 14839-3 zones A and C, and the
+  // closed-loop Campbell ordering of the paper's Fig. 9 (1st bending, then
+  // two close bearing modes). Derivative filter discretised by Tustin (the RT
+  // PID runs the same recursion, rt/control/pid.hpp tustin_derivative): with
+  // backward Euler the 4th bending mode's sensitivity peak rises from 4.3
+  // (zone C) to 8.1 (zone D).
   PidAxis p;
-  p.kp = 1.5e4;
-  p.ki = 1.5e5;
-  p.kd = 6.0;
+  p.kp = 1.25e4;
+  p.ki = 1.0e5;
+  p.kd = 16.0;
   p.derivative_cutoff_hz = 2000.0;
   p.output_limit = 2.0;
   p.ts_s = 1e-4;
+  p.derivative = DerivativeDiscretization::Tustin;
   return {p, p};
 }
 

@@ -70,8 +70,8 @@ std::vector<PidAxis> pid_of(const json& j, double ts, const std::string& field, 
     p.derivative_cutoff_hz = j[i].value("derivative_cutoff_hz", 2000.0);
     p.output_limit = j[i].value("output_limit", 2.0);
     p.ts_s = ts;
-    // What the RT PID (rt/control/pid.hpp) runs: backward-Euler derivative.
-    p.derivative = DerivativeDiscretization::BackwardEuler;
+    // Tustin derivative filter, as the RT PID runs it (rig_command maps it).
+    p.derivative = DerivativeDiscretization::Tustin;
     try {
       validate(p);
     } catch (const ConfigError& e) {

@@ -1,0 +1,112 @@
+// What the rig runs is what was designed and checked: the RT PID against the
+// design PID's LTI realization, the plane-to-loop channel layout, and the
+// paper rig levitated by the default PID through the whole loop.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "rt/control/pid.hpp"
+#include "rt/core/error.hpp"
+#include "rt/design/pid.hpp"
+#include "rt/design/rotor/rotor_plant.hpp"
+#include "rt/tools/codec/rig_command.hpp"
+
+namespace amb::codec {
+namespace {
+
+// Simulate the design realization y -> v and compare with the RT PID's u = -v
+// on a random sequence inside the output limits. 1e-12 A: the same
+// recursion in a different algebraic arrangement (double round-off only).
+void compare(design::DerivativeDiscretization kind) {
+  design::PidAxis d = design::rotor::paper_rig_pid().front();
+  d.derivative = kind;
+  d.output_limit = 1e3;  // the LTI model has no limit
+  const auto ss = design::pid_realization(d);
+  ControllerFile f;
+  f.kind = "pid";
+  f.ts_s = d.ts_s;
+  f.pid = {d, d};
+  auto c = rt_controller(f, 7);
+  std::mt19937 rng(42);
+  std::normal_distribution<double> n(0.0, 20e-6);
+  Vec x = Vec::Zero(ss.n_states());
+  control::AxisVector y, u;
+  double worst = 0;
+  for (int k = 0; k < 2000; ++k) {
+    // The RT PID primes its derivative on its first sample (no kick); the LTI
+    // model starts from e[-1] = 0. Starting at y = 0 makes the two agree.
+    const double yk = k == 0 ? 0.0 : n(rng);
+    y.setConstant(yk);
+    const Vec yv = Vec::Constant(1, yk);
+    const double v = (ss.C * x + ss.D * yv)(0);
+    x = ss.A * x + ss.B * yv;
+    ASSERT_FALSE(control::is_error(control::controller_step(c->params, c->state, y, u)));
+    worst = std::max(worst, std::abs(u(0) + v));
+  }
+  EXPECT_LT(worst, 1e-12);
+}
+
+TEST(RigCommand, RtPidRunsTheDesignedPidTustin) { compare(design::DerivativeDiscretization::Tustin); }
+TEST(RigCommand, RtPidRunsTheDesignedPidBackwardEuler) { compare(design::DerivativeDiscretization::BackwardEuler); }
+
+TEST(RigCommand, PlaneControllerIsLaidOutOnBothPlanes) {
+  DiscreteStateSpace p;
+  p.ts_s = 1e-4;
+  p.A = Mat::Identity(1, 1) * 0.5;
+  p.B = (Mat(1, 2) << 1, 2).finished();
+  p.C = (Mat(2, 1) << 3, 4).finished();
+  p.D = (Mat(2, 2) << 5, 6, 7, 8).finished();
+  const auto s = plane_to_loop_layout(p);
+  ASSERT_EQ(s.n_states(), 2);
+  // Plane x uses loop channels 0 (A x) and 2 (B x); plane y 1 and 3.
+  EXPECT_EQ(s.B(0, 0), 1);
+  EXPECT_EQ(s.B(0, 2), 2);
+  EXPECT_EQ(s.B(1, 1), 1);
+  EXPECT_EQ(s.B(1, 3), 2);
+  EXPECT_EQ(s.D(2, 0), 7);
+  EXPECT_EQ(s.D(3, 3), 8);
+  EXPECT_EQ(s.D(0, 1), 0);  // no cross-plane coupling
+  EXPECT_EQ(s.C(3, 1), 4);
+}
+
+// The default PID levitates the simulated paper rig at 1500 rpm with a
+// 1e-5 kg m disk unbalance; the orbit stays well inside the 0.25 mm
+// clearance (the frequency-domain response there is a few um).
+TEST(RigCommand, DefaultPidLevitatesThePaperRigInTheLoop) {
+  const auto out = run_rig({{"seconds", 1.0}, {"speed_rpm", 1500}, {"unbalance_kg_m", 1e-5}});
+  EXPECT_EQ(out.at("lifecycle"), "levitated");
+  EXPECT_EQ(out.at("fault"), "none");
+  EXPECT_EQ(out.at("ticks_executed"), 10000);
+  for (const auto& v : out.at("max_abs_sensor_um")) {
+    EXPECT_GT(v.get<double>(), 0.01);  // the unbalance does move it
+    EXPECT_LT(v.get<double>(), 50.0);
+  }
+}
+
+// A controller too soft to overcome kx lets the rotor run into its touchdown
+// bearing: the loop trips and latches the fault.
+TEST(RigCommand, TooSoftAControllerTripsTouchdown) {
+  nlohmann::json c = {{"format", "amb-controller/1"}, {"kind", "pid"}, {"ts_s", 1e-4},
+                      {"pid", {{{"kp", 1000.0}, {"ki", 0.0}, {"kd", 2.0}, {"derivative_cutoff_hz", 2000.0}, {"output_limit", 2.0}}}}};
+  const auto out = run_rig({{"seconds", 1.0}, {"speed_rpm", 1500}, {"unbalance_kg_m", 1e-5}, {"controller", c}});
+  EXPECT_EQ(out.at("lifecycle"), "fault");
+  EXPECT_EQ(out.at("fault"), "touchdown");
+}
+
+TEST(RigCommand, BadRequestsAreRefusedWithTheField) {
+  try {
+    run_rig({{"speed_rpm", 12000}});
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "/speed_rpm");
+  }
+  try {
+    run_rig({{"seconds", 1.0}, {"colour", "red"}});
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "/colour");
+  }
+}
+
+}  // namespace
+}  // namespace amb::codec
