@@ -47,7 +47,11 @@ struct Bench {
       f.kind = "pid+lqg";
       f.state_space = d.lqg.controller_discrete;
     }
-    rig.configure(loop::LoopConfig{}, backend, codec::rt_controller(f, 1));
+    codec::ControllerFile safe = f;
+    safe.kind = "pid";
+    safe.state_space.reset();
+    rig.configure(loop::LoopConfig{}, backend, codec::rt_controller(safe, 1));
+    if (f.state_space) rig.offer_controller(codec::rt_controller(f, 2));
     loop::LoopCommand c;
     c.levitate = true;
     c.speed_command_rad_s = 100.0;
@@ -65,6 +69,7 @@ void BM_RigTick(benchmark::State& st) {
   for (int i = 0; i < 2000; ++i) b.tick();  // lift-off
   for (auto _ : st) b.tick();
   st.counters["plant_states"] = b.backend.n_states();
+  st.counters["controller_id"] = b.rig.status().active_controller_id;
   st.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RigTick)->Arg(0)->Arg(1)->ArgNames({"lqg"})->Unit(benchmark::kNanosecond);

@@ -124,7 +124,15 @@ json run_rig(const json& req) {
   loop::LoopConfig lc;
   lc.period_ns = static_cast<std::int64_t>(std::llround(loop_design.ts_s * 1e9));
   loop::RigLoop rig;
-  rig.configure(lc, backend, rt_controller(cf, 1));
+  // The loop's safe controller is the PID part; a PID + state-space
+  // controller is offered on top and taken over at the first tick, exactly
+  // as a swap on the running rig (and a trip falls back to the PID).
+  ControllerFile safe = cf;
+  safe.kind = "pid";
+  safe.state_space.reset();
+  rig.configure(lc, backend, rt_controller(safe, 1));
+  if (cf.state_space && !rig.offer_controller(rt_controller(cf, 2)))
+    throw ConfigError("/controller", "the loop did not accept the controller");
   loop::LoopCommand cmd;
   cmd.levitate = true;
   cmd.speed_command_rad_s = speed_rad_s;
@@ -195,6 +203,8 @@ json run_rig(const json& req) {
   out["max_orbit_radius_um"] = {{"amb1", max_orbit[0] * 1e6}, {"disk", max_orbit[1] * 1e6}, {"amb2", max_orbit[2] * 1e6}};
   out["plant_states"] = backend.n_states();
   out["controller"] = cf.kind;
+  out["active_controller_id"] = st.active_controller_id;
+  out["swaps"] = st.swaps;
   return out;
 }
 

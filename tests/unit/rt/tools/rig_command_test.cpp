@@ -83,6 +83,17 @@ TEST(RigCommand, DefaultPidLevitatesThePaperRigInTheLoop) {
   }
 }
 
+// PID + LQG1 from the design command runs on the rig: swapped in at the
+// first tick (controller id 2 active), levitated, no fault.
+TEST(RigCommand, PidPlusLqgIsSwappedInAndLevitates) {
+  const auto lqg = run_design_command("design-lqg", {{"preset", "paper-rig"}, {"lqg", {{"preset", "LQG1"}}}});
+  const auto out = run_rig({{"seconds", 1.0}, {"speed_rpm", 1500}, {"unbalance_kg_m", 1e-5}, {"controller", lqg}});
+  EXPECT_EQ(out.at("lifecycle"), "levitated");
+  EXPECT_EQ(out.at("fault"), "none");
+  EXPECT_EQ(out.at("active_controller_id"), 2);
+  EXPECT_EQ(out.at("swaps"), 1);
+}
+
 // A controller too soft to overcome kx lets the rotor run into its touchdown
 // bearing: the loop trips and latches the fault.
 TEST(RigCommand, TooSoftAControllerTripsTouchdown) {
