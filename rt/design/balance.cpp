@@ -11,15 +11,7 @@
 namespace amb::design {
 namespace {
 
-void check_sys(const StateSpace& s) {
-  detail::require_square(s.A, "/A");
-  const auto n = s.A.rows();
-  if (s.B.rows() != n) throw ConfigError("/B", "must have as many rows as A");
-  if (s.C.cols() != n) throw ConfigError("/C", "must have as many columns as A");
-  detail::require_dims(s.D, s.C.rows(), s.B.cols(), "/D");
-  detail::require_finite(s.B, "/B");
-  detail::require_finite(s.C, "/C");
-}
+void check_sys(const StateSpace& s) { detail::require_state_space(s); }
 
 }  // namespace
 

@@ -53,6 +53,17 @@ inline Mat sqrt_factor(const Mat& M) {
 }
 
 /// (M + M')/2 as a new matrix (M = 0.5 * (M + M.transpose()) aliases in Eigen).
+/// A, B, C, D of consistent dimensions and finite (fields "/A" .. "/D").
+inline void require_state_space(const StateSpace& s) {
+  require_square(s.A, "/A");
+  const auto n = s.A.rows();
+  if (s.B.rows() != n) throw ConfigError("/B", "must have as many rows as A");
+  if (s.C.cols() != n) throw ConfigError("/C", "must have as many columns as A");
+  require_dims(s.D, s.C.rows(), s.B.cols(), "/D");
+  require_finite(s.B, "/B");
+  require_finite(s.C, "/C");
+}
+
 inline Mat symmetrized(const Mat& M) {
   Mat t = M.transpose();
   t += M;
