@@ -65,7 +65,7 @@ struct Fixture {
     // The backend needs the peer's port and the peer the backend's: make the
     // peer socket first, then the backend, then point the peer at it.
     UdpBackendConfig c;
-    peer_storage = std::make_unique<RawPeer>(1);  // placeholder target, fixed below
+    peer_storage = std::make_unique<RawPeer>(1);  // backend address set once the backend exists
     c.peer_port = peer_storage->socket.local_port();
     c.period_ns = kPeriodNs;
     c.receive_timeout_ns = timeout_ns;
