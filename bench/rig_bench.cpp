@@ -22,14 +22,8 @@ struct Bench {
   std::vector<loop::TelemetryFrame> sink = std::vector<loop::TelemetryFrame>(4096);
 
   static io::SimBackendConfig config() {
-    io::SimBackendConfig sc;
-    sc.rotor = model::paper_rig();
-    const auto l = design::rotor::paper_rig_loop();
-    sc.chain.amplifier_bandwidth_hz = l.amplifier_bandwidth_hz;
-    sc.chain.sensor_bandwidth_hz = l.sensor_bandwidth_hz;
-    sc.chain.delay_s = l.computation_delay_samples * l.ts_s;
+    io::SimBackendConfig sc = codec::paper_rig_sim_config(model::paper_rig());
     sc.plant.unbalance.push_back({model::assemble(sc.rotor).disk_nodes.front(), 1e-5, 0.0});
-    sc.speed.source = plant::SpeedProfileConfig::Source::kCommand;
     return sc;
   }
 

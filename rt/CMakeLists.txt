@@ -69,4 +69,4 @@ target_link_libraries(amb PRIVATE amb_codec amb_warnings)
 
 # The rig peer: plays the rig over UDP on loopback (tests, demos, DSP stand-in).
 add_executable(amb_rig_peer ${PROJECT_SOURCE_DIR}/rt/tools/amb_rig_peer.cpp)
-target_link_libraries(amb_rig_peer PRIVATE amb_io amb_warnings)
+target_link_libraries(amb_rig_peer PRIVATE amb_codec amb_warnings)

@@ -181,6 +181,7 @@ std::string rig_peer_usage() {
          "  --corrupt-crc N       send sensor frame N with a bad CRC (fault injection)\n"
          "  --silent-from N       send no sensor frame >= N: a dead peer (fault injection)\n"
          "  --quiet               print nothing but errors\n"
+         "  --plant NAME          point-mass (default) | paper-rig (the simulated paper rig)\n"
          "  --help                this text\n";
 }
 
@@ -198,6 +199,10 @@ RigPeerOptions parse_rig_peer_options(const std::vector<std::string>& args) {
       o.help = true;
     } else if (a == "--quiet") {
       o.quiet = true;
+    } else if (a == "--plant") {
+      o.plant = value();
+      if (o.plant != "point-mass" && o.plant != "paper-rig")
+        throw ConfigError(a, "'" + o.plant + "' is not a plant (point-mass, paper-rig)");
     } else if (a == "--bind") {
       o.peer.local_address = value();
       (void)make_ipv4_address(o.peer.local_address, 0, a);  // fail here, with the flag's name

@@ -132,6 +132,7 @@ struct RigPeerOptions {
                silent_from_seq = UdpRigPeer::kNone;
   bool quiet = false;
   bool help = false;
+  std::string plant = "point-mass";  ///< --plant point-mass | paper-rig (the simulated paper rig)
 };
 
 /// Parses argv[1..] (without the program name). Throws ConfigError whose

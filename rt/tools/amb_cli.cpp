@@ -48,7 +48,7 @@ commands (controller design; request: schema/design_request.schema.json):
 commands (rig loop; request: schema/rig_request.schema.json):
   rig         run the 10 kHz loop on the simulated rig and print its statistics
               (--seconds S, --mode virtual|realtime, --engine linear|nonlinear, --speed-rpm X,
-               --controller FILE, --unbalance-kgm ME)
+               --controller FILE, --unbalance-kgm ME, --io sim|udp --peer-port N --udp-timeout-us T)
 
 options:
   --request FILE|-   request JSON (schema/model_request.schema.json); flags override its fields
@@ -162,6 +162,9 @@ int main(int argc, char** argv) {
       else if (a == "--seconds") over["seconds"] = number(value(), a);
       else if (a == "--mode") over["mode"] = value();
       else if (a == "--engine") over["engine"] = value();
+      else if (a == "--io") over["io"] = value();
+      else if (a == "--peer-port") over["peer_port"] = static_cast<int>(number(value(), a));
+      else if (a == "--udp-timeout-us") over["udp_timeout_us"] = number(value(), a);
       else if (a == "--unbalance-kgm") over["unbalance_kg_m"] = number(value(), a);
       else if (a == "--out") out_path = value();
       else throw UsageError("unknown option '" + a + "' (see amb --help)");

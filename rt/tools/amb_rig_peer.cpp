@@ -1,6 +1,7 @@
 // amb_rig_peer: a stand-in for the rig controller of the udp backend.
 //
-// Runs UdpRigPeer (rt/io/udp_peer.hpp) over a PointMassRig on the given
+// Runs UdpRigPeer (rt/io/udp_peer.hpp) over a PointMassRig (or, with
+// --plant paper-rig, the simulated paper rig of rt/io/sim_backend.hpp) on the given
 // address and port, so the daemon's udp backend can be exercised end to end
 // on one machine without hardware:
 //   amb_rig_peer --port 47000            # in one shell
@@ -9,6 +10,7 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,8 @@
 #include "rt/io/point_mass_rig.hpp"
 #include "rt/io/udp_peer.hpp"
 #include "rt/loop/clock.hpp"
+#include "rt/model/presets.hpp"
+#include "rt/tools/codec/rig_command.hpp"
 
 namespace {
 
@@ -38,7 +42,10 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
-    PointMassRig plant;
+    PointMassRig point_mass;
+    std::unique_ptr<SimBackend> sim;
+    if (opt.plant == "paper-rig") sim = std::make_unique<SimBackend>(amb::codec::paper_rig_sim_config(amb::model::paper_rig()));
+    amb::loop::IoBackend& plant = sim ? static_cast<amb::loop::IoBackend&>(*sim) : point_mass;
     UdpRigPeer peer(opt.peer, plant);
     peer.drop_sensor_frame(opt.drop_seq);
     peer.swap_sensor_frames(opt.swap_seq);

@@ -7,6 +7,7 @@
 #include "rt/core/error.hpp"
 #include "rt/design/rotor/rotor_plant.hpp"
 #include "rt/io/sim_backend.hpp"
+#include "rt/io/udp_backend.hpp"
 #include "rt/loop/loop.hpp"
 #include "rt/model/fem.hpp"
 #include "rt/tools/codec/model_commands.hpp"
@@ -65,6 +66,22 @@ json histogram_json(const loop::LatencyHistogram& h) {
 
 }  // namespace
 
+io::SimBackendConfig paper_rig_sim_config(const model::RotorDescription& rotor, double noise_rms_m,
+                                          std::uint64_t seed) {
+  const auto l = design::rotor::paper_rig_loop();
+  io::SimBackendConfig sc;
+  sc.rotor = rotor;
+  sc.plant.ts_s = l.ts_s;
+  sc.chain.amplifier_bandwidth_hz = l.amplifier_bandwidth_hz;
+  sc.chain.sensor_bandwidth_hz = l.sensor_bandwidth_hz;
+  sc.chain.delay_s = l.computation_delay_samples * l.ts_s;
+  sc.chain.noise_rms_m = noise_rms_m;
+  sc.chain.noise_seed = seed;
+  sc.speed.source = plant::SpeedProfileConfig::Source::kCommand;
+  sc.speed.max_accel_rad_s2 = 200.0;
+  return sc;
+}
+
 std::unique_ptr<control::Controller> rt_controller(const ControllerFile& f, std::uint32_t id) {
   std::vector<design::PidAxis> pid = f.pid;
   if (pid.size() == 1) pid.push_back(pid.front());
@@ -90,25 +107,32 @@ json run_rig(const json& req) {
   const model::RotorDescription rotor = request_rotor(mreq);
 
   const auto loop_design = design::rotor::paper_rig_loop();
-  io::SimBackendConfig sc;
+  io::SimBackendConfig sc = paper_rig_sim_config(rotor, req.value("noise_rms_m", 0.0), req.value("seed", 1u));
   sc.engine = req.value("engine", std::string("linear")) == "nonlinear" ? io::SimBackendConfig::Engine::kNonlinear
                                                                          : io::SimBackendConfig::Engine::kLinear;
-  sc.rotor = rotor;
-  sc.plant.ts_s = loop_design.ts_s;
-  sc.chain.amplifier_bandwidth_hz = loop_design.amplifier_bandwidth_hz;
-  sc.chain.sensor_bandwidth_hz = loop_design.sensor_bandwidth_hz;
-  sc.chain.delay_s = loop_design.computation_delay_samples * loop_design.ts_s;
-  sc.chain.noise_rms_m = req.value("noise_rms_m", 0.0);
-  sc.chain.noise_seed = req.value("seed", 1u);
   const double speed_rad_s = req.value("speed_rpm", 0.0) * 2 * kPi / 60;
-  sc.speed.source = plant::SpeedProfileConfig::Source::kCommand;
-  sc.speed.max_accel_rad_s2 = 200.0;
   if (req.value("unbalance_kg_m", 0.0) > 0) {
     const auto m = model::assemble(rotor);
     if (m.disk_nodes.empty()) throw ConfigError("/unbalance_kg_m", "the rotor has no disk to put it on");
     sc.plant.unbalance.push_back({m.disk_nodes.front(), req.at("unbalance_kg_m").get<double>(), 0.0});
   }
-  io::SimBackend backend(sc);
+  const bool udp = req.value("io", std::string("sim")) == "udp";
+  std::unique_ptr<loop::IoBackend> backend_ptr;
+  int plant_states = 0;
+  if (udp) {
+    if (!req.contains("peer_port")) throw ConfigError("/peer_port", "required with io = udp");
+    io::UdpBackendConfig uc;
+    uc.peer_address = req.value("peer_address", std::string("127.0.0.1"));
+    uc.peer_port = static_cast<std::uint16_t>(req.at("peer_port").get<int>());
+    uc.period_ns = static_cast<std::int64_t>(std::llround(loop_design.ts_s * 1e9));
+    uc.receive_timeout_ns = static_cast<std::int64_t>(req.value("udp_timeout_us", 200.0) * 1e3);
+    backend_ptr = std::make_unique<io::UdpBackend>(uc);
+  } else {
+    auto sim = std::make_unique<io::SimBackend>(sc);
+    plant_states = sim->n_states();
+    backend_ptr = std::move(sim);
+  }
+  loop::IoBackend& backend = *backend_ptr;
 
   ControllerFile cf;
   if (req.contains("controller")) {
@@ -201,7 +225,13 @@ json run_rig(const json& req) {
   out["telemetry"] = {{"frames", frames}, {"dropped", st.telemetry_dropped}};
   out["max_abs_sensor_um"] = {max_abs[0] * 1e6, max_abs[1] * 1e6, max_abs[2] * 1e6, max_abs[3] * 1e6};
   out["max_orbit_radius_um"] = {{"amb1", max_orbit[0] * 1e6}, {"disk", max_orbit[1] * 1e6}, {"amb2", max_orbit[2] * 1e6}};
-  out["plant_states"] = backend.n_states();
+  out["io"] = udp ? "udp" : "sim";
+  if (!udp) out["plant_states"] = plant_states;
+  if (udp) {
+    const auto c = static_cast<io::UdpBackend&>(backend).counters();
+    out["udp"] = {{"packets_ok", c.packets_ok}, {"lost", c.lost}, {"reordered", c.reordered},
+                  {"bad_crc", c.bad_crc}, {"timeouts", c.timeouts}, {"malformed", c.malformed}};
+  }
   out["controller"] = cf.kind;
   out["active_controller_id"] = st.active_controller_id;
   out["swaps"] = st.swaps;

@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "rt/control/controller.hpp"
+#include "rt/io/sim_backend.hpp"
 #include "rt/tools/codec/design_commands.hpp"
 
 namespace amb::codec {
@@ -24,6 +25,11 @@ DiscreteStateSpace plane_to_loop_layout(const DiscreteStateSpace& plane);
 /// space per plane in parallel), output limits from the PID's. id is the
 /// controller id reported in telemetry.
 std::unique_ptr<control::Controller> rt_controller(const ControllerFile& file, std::uint32_t id);
+
+/// The simulated rig that plays the paper rig's hardware: the rotor, the
+/// digital loop's amplifier and sensor lags and its computation delay, noise.
+io::SimBackendConfig paper_rig_sim_config(const model::RotorDescription& rotor, double noise_rms_m = 0.0,
+                                          std::uint64_t seed = 1);
 
 /// Run request: schema/rig_request.schema.json.
 nlohmann::json run_rig(const nlohmann::json& request);

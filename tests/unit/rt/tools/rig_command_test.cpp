@@ -9,6 +9,8 @@
 #include "rt/core/error.hpp"
 #include "rt/design/pid.hpp"
 #include "rt/design/rotor/rotor_plant.hpp"
+#include "rt/io/udp_peer.hpp"
+#include "rt/model/presets.hpp"
 #include "rt/tools/codec/rig_command.hpp"
 
 namespace amb::codec {
@@ -92,6 +94,22 @@ TEST(RigCommand, PidPlusLqgIsSwappedInAndLevitates) {
   EXPECT_EQ(out.at("fault"), "none");
   EXPECT_EQ(out.at("active_controller_id"), 2);
   EXPECT_EQ(out.at("swaps"), 1);
+}
+
+// The udp path end to end: the loop on one side, the simulated paper rig
+// behind a UdpRigPeer on loopback on the other, the default PID levitating
+// it over the wire for 0.5 s of rig time with every packet accounted for.
+TEST(RigCommand, PaperRigLevitatesOverUdp) {
+  io::SimBackend sim(paper_rig_sim_config(model::paper_rig()));
+  io::UdpRigPeer peer(io::UdpRigPeerConfig{}, sim);
+  peer.start();
+  const auto out = run_rig({{"seconds", 0.5}, {"io", "udp"}, {"peer_port", peer.local_port()},
+                            {"udp_timeout_us", 1e6}});
+  peer.stop();
+  EXPECT_EQ(out.at("lifecycle"), "levitated") << out.dump();
+  EXPECT_EQ(out.at("fault"), "none");
+  EXPECT_EQ(out.at("udp").at("packets_ok"), 5000);
+  EXPECT_EQ(out.at("udp").at("lost"), 0);
 }
 
 // A controller too soft to overcome kx lets the rotor run into its touchdown
