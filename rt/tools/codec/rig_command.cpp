@@ -94,6 +94,10 @@ std::unique_ptr<control::Controller> rt_controller(const ControllerFile& f, std:
   }
   DiscreteStateSpace ss = f.state_space->n_inputs() == 2 ? plane_to_loop_layout(*f.state_space) : *f.state_space;
   ss.ts_s = f.ts_s;
+  // Controller files are in the design convention y -> v with u = -v; the RT
+  // state-space block outputs the current itself (u = C x + D y).
+  ss.C = -ss.C;
+  ss.D = -ss.D;
   return std::make_unique<control::Controller>(control::make_parallel_controller(id, cfg, ss, lim));
 }
 

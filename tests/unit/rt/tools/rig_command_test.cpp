@@ -51,6 +51,35 @@ void compare(design::DerivativeDiscretization kind) {
 TEST(RigCommand, RtPidRunsTheDesignedPidTustin) { compare(design::DerivativeDiscretization::Tustin); }
 TEST(RigCommand, RtPidRunsTheDesignedPidBackwardEuler) { compare(design::DerivativeDiscretization::BackwardEuler); }
 
+// The state-space part too: the RT parallel controller built from a PID +
+// LQG1 controller file against the design's LTI model of the same file
+// (parallel(PID, LQG), y -> v, u = -v), on the x plane (loop channels 0, 2)
+// with random inputs. 1e-9 A: a 6-state filter iterated 2000 times with
+// different summation orders.
+TEST(RigCommand, RtParallelControllerRunsTheDesignedPidPlusLqg) {
+  const auto j = run_design_command("design-lqg", {{"preset", "paper-rig"}, {"lqg", {{"preset", "LQG1"}}}});
+  ControllerFile f = controller_from_json(j);
+  for (auto& p : f.pid) p.output_limit = 1e3;  // the LTI model has no limit
+  const auto model = controller_realization(f, 2);
+  auto c = rt_controller(f, 9);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, 20e-6);
+  Vec x = Vec::Zero(model.n_states());
+  control::AxisVector y, u;
+  double worst = 0, scale = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const double a = k == 0 ? 0.0 : n(rng), b = k == 0 ? 0.0 : n(rng);
+    y << a, 0.0, b, 0.0;  // A x, A y, B x, B y
+    const Vec yv = (Vec(2) << a, b).finished();
+    const Vec v = model.C * x + model.D * yv;
+    x = model.A * x + model.B * yv;
+    ASSERT_FALSE(control::is_error(control::controller_step(c->params, c->state, y, u)));
+    worst = std::max({worst, std::abs(u(0) + v(0)), std::abs(u(2) + v(1))});
+    scale = std::max({scale, std::abs(v(0)), std::abs(v(1))});
+  }
+  EXPECT_LT(worst, 1e-9 * std::max(1.0, scale)) << "scale " << scale;
+}
+
 TEST(RigCommand, PlaneControllerIsLaidOutOnBothPlanes) {
   DiscreteStateSpace p;
   p.ts_s = 1e-4;
