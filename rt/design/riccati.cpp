@@ -61,90 +61,68 @@ double dare_residual(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, con
   return den > 0 ? res.norm() / den : res.norm();
 }
 
-RiccatiResult care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N_in) {
+namespace {
+
+// Both equations: balance with TB01ID (x = D xs: As = D^-1 A D, Bs = D^-1 B,
+// Qs = D Q D, Ns = D N, X = D^-1 Xs D^-1), solve with SB02OD, and when the
+// residual in the original coordinates exceeds the threshold take one Newton
+// step, solved in the scaled coordinates (congruence by D):
+//   continuous (Newton-Kleinman): K = R^-1 (XB + N)', Ac = A - B K,
+//                                 Ac' E + E Ac + Res(X) = 0;
+//   discrete (Newton-Hewer):      K = (R + B'XB)^-1 (B'XA + N'), Ac = A - B K,
+//                                 Ac' E Ac - E + Res(X) = 0.
+RiccatiResult solve_riccati(slicot::Time time, const Mat& A, const Mat& B, const Mat& Q, const Mat& R,
+                            const Mat& N_in) {
+  const bool continuous = time == slicot::Time::Continuous;
   const Mat N = check_args(A, B, Q, R, N_in).N;
   const Vec d = slicot::tb01id(A, B, detail::sqrt_factor(Q));
   const Vec di = d.cwiseInverse();
-  // x = D xs:  As = D^-1 A D, Bs = D^-1 B, Qs = D Q D, Ns = D N, X = D^-1 Xs D^-1.
   const Mat As = di.asDiagonal() * A * d.asDiagonal();
   const Mat Bs = di.asDiagonal() * B;
   const Mat Qs = d.asDiagonal() * Q * d.asDiagonal();
   const Mat Ns = d.asDiagonal() * N;
   const bool has_n = N_in.size() != 0 && N.norm() > 0;
-  auto sol = slicot::sb02od(slicot::Time::Continuous, As, Bs, Qs, R, has_n ? Ns : Mat());
+  auto sol = slicot::sb02od(time, As, Bs, Qs, R, has_n ? Ns : Mat());
+  auto residual = [&](const Mat& X) {
+    return continuous ? care_residual(A, B, Q, R, N, X) : dare_residual(A, B, Q, R, N, X);
+  };
   RiccatiResult out;
-  out.X = di.asDiagonal() * sol.X * di.asDiagonal();
-  out.X = detail::symmetrized(out.X);
+  out.X = detail::symmetrized(di.asDiagonal() * sol.X * di.asDiagonal());
   out.closed_loop_poles = sol.closed_loop_poles;
-  out.residual_rel = care_residual(A, B, Q, R, N, out.X);
-  if (out.residual_rel > kNewtonThreshold) {
-    // One Newton-Kleinman step: with K = R^-1 (XB + N)', Ac = A - B K, the
-    // correction E solves Ac' E + E Ac + Res(X) = 0 and X + E is quadratically
-    // closer. Solved in the scaled coordinates (congruence by D).
-    const Mat K = R.ldlt().solve((out.X * B + N).transpose());
-    const Mat Ac = A - B * K;
-    const Mat S = out.X * B + N;
-    const Mat res = A.transpose() * out.X + out.X * A - S * R.ldlt().solve(S.transpose()) + Q;
-    const Mat Acs = di.asDiagonal() * Ac * d.asDiagonal();
-    Mat ress = d.asDiagonal() * res * d.asDiagonal();
-    ress = detail::symmetrized(ress);  // residual is symmetric up to its own rounding
-    try {
-      // lyap solves M E + E M' + Q = 0; we need Ac' E + E Ac + res = 0 -> M = Ac'.
-      const Mat Es = lyap(Acs.transpose(), ress).X;
-      Mat X2 = out.X + di.asDiagonal() * Es * di.asDiagonal();
-      X2 = detail::symmetrized(X2);
-      const double r2 = care_residual(A, B, Q, R, N, X2);
-      if (r2 < out.residual_rel) {
-        out.X = X2;
-        out.residual_rel = r2;
-      }
-    } catch (const NumericError&) {
-      // keep the SB02OD solution; its residual is reported honestly
+  out.residual_rel = residual(out.X);
+  if (out.residual_rel <= kNewtonThreshold) return out;
+  const Mat X = out.X;
+  const Mat Rt = continuous ? R : Mat(R + B.transpose() * X * B);
+  const Mat S = continuous ? Mat(X * B + N) : Mat(A.transpose() * X * B + N);
+  const Mat K = Rt.ldlt().solve(S.transpose());
+  const Mat Ac = A - B * K;
+  const Mat G = S * Rt.ldlt().solve(S.transpose());
+  const Mat res = continuous ? Mat(A.transpose() * X + X * A - G + Q) : Mat(A.transpose() * X * A - X - G + Q);
+  const Mat Acs = di.asDiagonal() * Ac * d.asDiagonal();
+  const Mat ress = detail::symmetrized(d.asDiagonal() * res * d.asDiagonal());  // symmetric up to rounding
+  try {
+    // lyap solves M E + E M' + Q = 0 and dlyap M E M' - E + Q = 0; here M = Ac'.
+    const Mat Es = continuous ? lyap(Acs.transpose(), ress).X : dlyap(Acs.transpose(), ress).X;
+    const Mat X2 = detail::symmetrized(X + di.asDiagonal() * Es * di.asDiagonal());
+    const double r2 = residual(X2);
+    if (r2 < out.residual_rel) {
+      out.X = X2;
+      out.residual_rel = r2;
     }
+  } catch (const NumericError&) {
+    // keep the SB02OD solution; its residual is reported honestly
   }
   return out;
 }
 
+}  // namespace
+
+RiccatiResult care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N_in) {
+  return solve_riccati(slicot::Time::Continuous, A, B, Q, R, N_in);
+}
+
 RiccatiResult dare(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N_in) {
-  const Mat N = check_args(A, B, Q, R, N_in).N;
-  const Vec d = slicot::tb01id(A, B, detail::sqrt_factor(Q));
-  const Vec di = d.cwiseInverse();
-  const Mat As = di.asDiagonal() * A * d.asDiagonal();
-  const Mat Bs = di.asDiagonal() * B;
-  const Mat Qs = d.asDiagonal() * Q * d.asDiagonal();
-  const Mat Ns = d.asDiagonal() * N;
-  const bool has_n = N_in.size() != 0 && N.norm() > 0;
-  auto sol = slicot::sb02od(slicot::Time::Discrete, As, Bs, Qs, R, has_n ? Ns : Mat());
-  RiccatiResult out;
-  out.X = di.asDiagonal() * sol.X * di.asDiagonal();
-  out.X = detail::symmetrized(out.X);
-  out.closed_loop_poles = sol.closed_loop_poles;
-  out.residual_rel = dare_residual(A, B, Q, R, N, out.X);
-  if (out.residual_rel > kNewtonThreshold) {
-    // Newton-Hewer step: K = (R + B'XB)^-1 (B'XA + N'), Ac = A - B K,
-    // Ac' E Ac - E + Res(X) = 0.
-    const Mat Rt = R + B.transpose() * out.X * B;
-    const Mat S = A.transpose() * out.X * B + N;
-    const Mat K = Rt.ldlt().solve(S.transpose());
-    const Mat Ac = A - B * K;
-    const Mat res = A.transpose() * out.X * A - out.X - S * Rt.ldlt().solve(S.transpose()) + Q;
-    const Mat Acs = di.asDiagonal() * Ac * d.asDiagonal();
-    Mat ress = d.asDiagonal() * res * d.asDiagonal();
-    ress = detail::symmetrized(ress);  // residual is symmetric up to its own rounding
-    try {
-      // dlyap solves M E M' - E + Q = 0; we need Ac' E Ac - E + res = 0 -> M = Ac'.
-      const Mat Es = dlyap(Acs.transpose(), ress).X;
-      Mat X2 = out.X + di.asDiagonal() * Es * di.asDiagonal();
-      X2 = detail::symmetrized(X2);
-      const double r2 = dare_residual(A, B, Q, R, N, X2);
-      if (r2 < out.residual_rel) {
-        out.X = X2;
-        out.residual_rel = r2;
-      }
-    } catch (const NumericError&) {
-    }
-  }
-  return out;
+  return solve_riccati(slicot::Time::Discrete, A, B, Q, R, N_in);
 }
 
 }  // namespace amb::design
