@@ -1,0 +1,67 @@
+#include "rt/tools/codec/runs.hpp"
+
+#include "rt/tools/codec/design_commands.hpp"
+#include "rt/tools/codec/model_commands.hpp"
+#include "rt/tools/codec/rig_command.hpp"
+
+namespace amb::codec {
+
+using nlohmann::json;
+
+namespace {
+
+RunKind design_kind(const std::string& name, const std::string& summary) {
+  return {name, "design_request", false, summary, [name](const json& req, const RunContext& ctx) {
+            ctx.check_abort();
+            ctx.report(0, 1);
+            json out = run_design_command(name, req);
+            ctx.report(1, 1);
+            return out;
+          }};
+}
+
+RunKind model_kind(const std::string& name, const std::string& summary) {
+  return {name, "model_request", false, summary, [name](const json& req, const RunContext& ctx) {
+            ctx.check_abort();
+            ctx.report(0, 1);
+            json out = run_model_command(name, req);
+            ctx.report(1, 1);
+            return out;
+          }};
+}
+
+std::vector<RunKind> make_kinds() {
+  std::vector<RunKind> k;
+  k.push_back(design_kind("design-pid", "decentralised PID controller file with its checks"));
+  k.push_back(design_kind("design-lqg", "PID + parallel LQG (modal weighting, balanced reduction) with its checks"));
+  k.push_back(design_kind("check", "closed-loop poles, margins and ISO 14839-3 zone of a controller"));
+  k.push_back(design_kind("campbell-cl", "Campbell diagram of the rotor in closed loop with its PID"));
+  k.push_back(model_kind("modes", "natural frequencies and mode shapes"));
+  k.push_back(model_kind("campbell", "Campbell diagram and critical speeds"));
+  k.push_back(model_kind("unbalance", "steady-state unbalance response, API 684"));
+  k.push_back(model_kind("update", "model updating from impulse-test natural frequencies"));
+  k.push_back({"rig", "rig_request", true, "run the 10 kHz loop on the simulated rig for a while",
+               [](const json& req, const RunContext& ctx) {
+                 ctx.check_abort();
+                 ctx.report(0, 1);
+                 json out = run_rig(req);
+                 ctx.report(1, 1);
+                 return out;
+               }});
+  return k;
+}
+
+}  // namespace
+
+const std::vector<RunKind>& run_kinds() {
+  static const std::vector<RunKind> kinds = make_kinds();
+  return kinds;
+}
+
+const RunKind* find_run_kind(std::string_view name) {
+  for (const auto& k : run_kinds())
+    if (k.name == name) return &k;
+  return nullptr;
+}
+
+}  // namespace amb::codec
