@@ -47,12 +47,20 @@ amb_link(amb_loop amb_control amb_plant amb_bridge Threads::Threads)
 amb_module(amb_io rt/io)
 amb_link(amb_io amb_loop)
 
+# Identification: excitation signals, sine fit, G = Y U^+, model validation fit.
+amb_module(amb_ident rt/ident)
+amb_link(amb_ident amb_core)
+
+# Campaigns: FRF, run-up, step test on the rig loop (simulated rig as fast as possible).
+amb_module(amb_campaign rt/campaign)
+amb_link(amb_campaign amb_ident amb_io amb_rotor_design)
+
 # --- above this line: no JSON. rt/tools adds the JSON codecs and the CLI. ---
 file(GLOB _codec_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/rt/tools/codec/*.cpp)
 add_library(amb_codec STATIC ${_codec_srcs} ${CMAKE_BINARY_DIR}/generated/schemas.cpp)
 target_include_directories(amb_codec PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(amb_codec SYSTEM PUBLIC ${VALIJSON_INCLUDE_DIR})
-target_link_libraries(amb_codec PUBLIC amb_model amb_rotor_design amb_io nlohmann_json::nlohmann_json
+target_link_libraries(amb_codec PUBLIC amb_model amb_rotor_design amb_io amb_campaign nlohmann_json::nlohmann_json
   PRIVATE amb_warnings)
 
 # Schemas are embedded at build time so the binaries need no data files.

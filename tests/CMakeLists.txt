@@ -35,6 +35,8 @@ amb_unit_tests(test_control rt/control amb_control amb_test_support)
 amb_unit_tests(test_plant rt/plant amb_plant amb_test_support)
 amb_unit_tests(test_loop rt/loop amb_loop amb_test_support)
 amb_unit_tests(test_io rt/io amb_io amb_test_support)
+amb_unit_tests(test_ident rt/ident amb_ident)
+amb_unit_tests(test_campaign rt/campaign amb_campaign amb_codec amb_test_support)
 amb_unit_tests(test_tools rt/tools amb_codec)
 
 # The CLI, end to end: each case runs the real binary on a JSON file.

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "rt/core/error.hpp"
 #include "rt/model/fem.hpp"
 #include "rt/plant/modal_system.hpp"
 
@@ -19,6 +20,7 @@ SimBackend::SimBackend(const SimBackendConfig& c)
   ts_ = opt.ts_s;
   delay_whole_ = plant::split_delay(c.chain.delay_s, ts_).whole;
   dac_limit_ = c.chain.dac_limit_A;
+  noise_rms_ = c.chain.noise_rms_m;
   noise_ = plant::SensorNoise(c.chain.noise_rms_m, c.chain.noise_seed);
   adc_ = plant::Adc(c.chain.adc_bits, c.chain.adc_range_m);
   const model::FemModel nominal = model::assemble(c.rotor);
@@ -36,6 +38,26 @@ SimBackend::SimBackend(const SimBackendConfig& c)
 }
 
 SimBackend::~SimBackend() = default;
+
+void SimBackend::reset(std::uint64_t noise_seed) {
+  if (engine_ != SimBackendConfig::Engine::kLinear)
+    throw ConfigError("/engine", "reset() needs the linear engine (rebuild the nonlinear one instead)");
+  linear_.reset();
+  delay_.reset();
+  noise_ = plant::SensorNoise(noise_rms_, noise_seed);
+  k_ = 0;
+  speed_command_ = 0.0;
+  speed_ = speed_profile_.follows_command() ? 0.0 : speed_profile_.at(0.0);
+  truth_ = plant::PlantOutput{};
+  truth_.speed_rad_s = speed_;
+}
+
+CMat SimBackend::current_to_sensor_frf(double freq_hz, double speed_rad_s) const {
+  if (engine_ != SimBackendConfig::Engine::kLinear)
+    throw ConfigError("/engine", "the exact FRF is defined for the linear engine");
+  const cdouble z = std::exp(cdouble(0.0, 2 * kPi * freq_hz * ts_));
+  return linear_.current_to_sensor_frf(freq_hz, speed_rad_s) * std::pow(z, -delay_whole_);
+}
 
 int SimBackend::n_states() const noexcept {
   return engine_ == SimBackendConfig::Engine::kLinear ? linear_.n_states() : nonlinear_->n_states();

@@ -65,6 +65,21 @@ class SimBackend final : public loop::IoBackend {
   loop::StepStatus read_sensors(double t_s, loop::SensorFrame& out) noexcept override;
   loop::StepStatus write_currents(double t_s, const loop::CurrentFrame& in) noexcept override;
 
+  /// Back to the state right after construction (plant at rest in its
+  /// equilibrium, tick 0, empty delay line, speed profile from its start),
+  /// with the sensor noise restarted from `noise_seed`: a campaign point run
+  /// from here is reproducible whatever ran before. Not for the RT path.
+  void reset(std::uint64_t noise_seed);
+
+  /// The exact discrete FRF the loop sees from the current command written at
+  /// tick k (channel j, before the DAC clip) to the sensor read at later ticks
+  /// (channel i), at f Hz and the grid speed nearest speed_rad_s: the plant's
+  /// ZOH map with its amplifier and sensor lags and the fractional delay
+  /// split (LinearPlant::current_to_sensor_frf) times z^-d for the whole
+  /// samples of the transport delay. Noise, ADC and DAC clip are not in it.
+  /// Linear engine only (ConfigError otherwise). Allocates.
+  [[nodiscard]] CMat current_to_sensor_frf(double freq_hz, double speed_rad_s = 0.0) const;
+
   /// Noise-free plant output at the last read.
   [[nodiscard]] const plant::PlantOutput& truth() const noexcept { return truth_; }
   [[nodiscard]] std::int64_t tick() const noexcept { return k_; }
@@ -80,7 +95,7 @@ class SimBackend final : public loop::IoBackend {
   plant::DelayLine delay_;
   plant::SensorNoise noise_;
   plant::Adc adc_;
-  double ts_ = 0, dac_limit_ = 0, speed_ = 0, speed_command_ = 0;
+  double ts_ = 0, dac_limit_ = 0, speed_ = 0, speed_command_ = 0, noise_rms_ = 0;
   int delay_whole_ = 0;
   std::int64_t k_ = 0;
   plant::PlantOutput truth_{};

@@ -65,6 +65,8 @@ void RigLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr
   }
   auto telemetry = std::make_unique<bridge::SpscRing<TelemetryFrame>>(config.telemetry_capacity);
   auto mailbox = std::make_unique<ControllerMailbox>(config.retire_capacity);
+  for (auto& t : excitation_tables_) t.assign(config.excitation_table_capacity, 0.0);
+  slot_in_use_.store(-1, std::memory_order_release);
 
   if (active_ != nullptr && active_ != safe_.get()) delete active_;
   io_ = &io;
@@ -80,6 +82,32 @@ void RigLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr
   fault_cause_.store(FaultCause::kNone, std::memory_order_relaxed);
   fault_bits_.store(0, std::memory_order_relaxed);
   set_lifecycle(LifecycleState::kConfigured);
+}
+
+std::span<double> RigLoop::excitation_table(int slot) noexcept {
+  if (slot < 0 || slot > 1) return {};
+  return {excitation_tables_[static_cast<std::size_t>(slot)]};
+}
+
+double RigLoop::excitation_value(std::int64_t k) noexcept {
+  const Excitation& e = cmd_.excitation;
+  int slot = -1;
+  double v = 0.0;
+  if (e.kind != Excitation::Kind::kOff && e.channel >= 0 && e.channel < kAxes && k >= e.start_tick &&
+      k < e.end_tick && std::isfinite(e.amplitude_A)) {
+    const auto n = k - e.start_tick;
+    if (e.kind == Excitation::Kind::kSine && std::isfinite(e.frequency_hz) && std::isfinite(e.phase_rad)) {
+      // Phase from the integer tick count: no accumulated rounding over a record.
+      const double cycles = e.frequency_hz * (static_cast<double>(n) * config_.period_s());
+      v = e.amplitude_A * std::sin(2.0 * 3.14159265358979323846 * (cycles - std::floor(cycles)) + e.phase_rad);
+    } else if (e.kind == Excitation::Kind::kTable && (e.table_slot == 0 || e.table_slot == 1) && e.table_length > 0 &&
+               static_cast<std::size_t>(e.table_length) <= excitation_tables_[static_cast<std::size_t>(e.table_slot)].size()) {
+      slot = e.table_slot;
+      v = e.amplitude_A * excitation_tables_[static_cast<std::size_t>(slot)][static_cast<std::size_t>(n % e.table_length)];
+    }
+  }
+  if (slot_in_use_.load(std::memory_order_relaxed) != slot) slot_in_use_.store(slot, std::memory_order_release);
+  return v;
 }
 
 void RigLoop::validate_controller(const Controller& c) const {
@@ -217,6 +245,13 @@ void RigLoop::tick(const TickTiming& timing) noexcept {
   } else {
     u_.setZero();
   }
+  double excitation = 0.0;
+  if (levitating_ && lifecycle() == LifecycleState::kLevitated) {
+    excitation = excitation_value(timing.tick);
+    if (excitation != 0.0) u_[cmd_.excitation.channel] += excitation;
+  } else if (slot_in_use_.load(std::memory_order_relaxed) != -1) {
+    slot_in_use_.store(-1, std::memory_order_release);
+  }
 
   // 6. Actuators. Speed goes to zero while a fault is latched.
   const bool fault = lifecycle() == LifecycleState::kFault;
@@ -236,6 +271,7 @@ void RigLoop::tick(const TickTiming& timing) noexcept {
   f.displacement_m = sensors_.displacement_m;
   f.monitored_m = sensors_.monitored_m;
   f.current_A = currents_.current_A;
+  f.excitation_A = excitation;
   f.controller_id = active_->id();
   if (lifecycle() == LifecycleState::kFault) flags |= kFlagFault;
   if (armed_) flags |= kFlagArmed;

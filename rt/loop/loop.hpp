@@ -33,6 +33,16 @@
 //  - watchdog: watchdog_overruns consecutive overrunning ticks;
 //  - invalid data: a backend error or a non-finite displacement or current;
 //  - the controller returning an error status.
+//
+// Test excitation (the FRF campaigns of rt/campaign): the command may carry an
+// Excitation, added to one axis's control current after the controller, only
+// while levitating (never in kConfigured or kFault). A sine is evaluated from
+// the tick index, A sin(2 pi f (k - k0) T + phi), so its phase does not drift
+// over a record however long; a table (a multisine period, precomputed off
+// the RT path) is played periodically from one of two preallocated slots, so
+// the daemon can fill one slot while the loop plays the other. The excitation
+// is part of the current written and of TelemetryFrame::current_A (the plant
+// input u of G = Y U^+), and is also reported alone in excitation_A.
 // A trip latches the first cause (and ORs every cause seen into a bit set),
 // commands speed zero, and hands the currents to the safe PID with the active
 // controller's integrator carried over (bumpless), retiring the active one.
@@ -49,8 +59,11 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <memory>
+#include <span>
 #include <thread>
+#include <vector>
 
 #include "rt/bridge/spsc_ring.hpp"
 #include "rt/bridge/triple_buffer.hpp"
@@ -91,8 +104,22 @@ struct LoopConfig {
   double liftoff_timeout_s = 1.0;
   std::size_t telemetry_capacity = 16384;  ///< frames (power of two), 1.6 s at 10 kHz
   std::size_t retire_capacity = 16;
+  std::size_t excitation_table_capacity = 0;  ///< samples per excitation table slot (0 = no tables)
 
   [[nodiscard]] double period_s() const noexcept { return static_cast<double>(period_ns) * 1e-9; }
+};
+
+/// A test signal added to one axis's control current (see the header).
+struct Excitation {
+  enum class Kind : std::uint8_t { kOff, kSine, kTable } kind = Kind::kOff;
+  int channel = 0;                 ///< axis 0..3 (A x, A y, B x, B y)
+  double amplitude_A = 0.0;        ///< sine: peak; table: scale of the table values
+  double frequency_hz = 0.0;       ///< kSine
+  double phase_rad = 0.0;          ///< kSine: A sin(2 pi f (k - start_tick) T + phase)
+  int table_slot = 0;              ///< kTable: 0 or 1
+  std::int64_t table_length = 0;   ///< kTable: period in samples, 1 .. capacity
+  std::int64_t start_tick = 0;     ///< on for start_tick <= k < end_tick
+  std::int64_t end_tick = std::numeric_limits<std::int64_t>::max();
 };
 
 /// Newest-wins command from the daemon. Requests that must not be lost when a
@@ -102,6 +129,7 @@ struct LoopCommand {
   bool levitate = false;
   double speed_command_rad_s = 0.0;
   std::uint64_t clear_fault_request = 0;  ///< increment to clear a latched fault
+  Excitation excitation{};                 ///< validated by the loop: a bad one is ignored (kOff)
 };
 
 /// status_flags bits of a TelemetryFrame.
@@ -124,7 +152,8 @@ struct TelemetryFrame {
   double speed_command_rad_s = 0.0;
   std::array<double, kAxes> displacement_m{};            ///< bearing sensors A x, A y, B x, B y
   std::array<double, kMonitoredChannels> monitored_m{};  ///< 3 planes x (x, y)
-  std::array<double, kAxes> current_A{};                 ///< commanded control currents
+  std::array<double, kAxes> current_A{};                 ///< currents written (control + excitation)
+  double excitation_A = 0.0;                             ///< the excitation part (on Excitation::channel)
   std::uint32_t controller_id = 0;
   std::uint32_t status_flags = 0;
   LifecycleState lifecycle = LifecycleState::kUnconfigured;
@@ -177,6 +206,12 @@ class RigLoop {
   /// Deletes controllers the loop has retired.
   std::size_t collect_retired() { return mailbox_ ? mailbox_->collect() : 0; }
   bridge::SpscRing<TelemetryFrame>& telemetry() noexcept { return *telemetry_; }
+  /// Excitation table slot (0 or 1) to fill before commanding it; write only
+  /// a slot that excitation_slot_in_use() does not report. Empty without
+  /// tables (LoopConfig::excitation_table_capacity = 0).
+  std::span<double> excitation_table(int slot) noexcept;
+  /// The slot a table excitation plays now, -1 when none.
+  [[nodiscard]] int excitation_slot_in_use() const noexcept { return slot_in_use_.load(std::memory_order_acquire); }
 
   // ---- any thread ----
 
@@ -194,6 +229,7 @@ class RigLoop {
 
  private:
   void trip(FaultCause cause, std::uint32_t& flags) noexcept;
+  [[nodiscard]] double excitation_value(std::int64_t k) noexcept;
   void set_lifecycle(LifecycleState s) noexcept { lifecycle_.store(s, std::memory_order_relaxed); }
   [[nodiscard]] LifecycleState lifecycle() const noexcept { return lifecycle_.load(std::memory_order_relaxed); }
   static void bump(std::atomic<std::uint64_t>& a) noexcept {
@@ -207,6 +243,8 @@ class RigLoop {
   control::Controller* orphan_ = nullptr;  // retired but the queue was full (never expected)
   std::unique_ptr<ControllerMailbox> mailbox_;
   std::unique_ptr<bridge::SpscRing<TelemetryFrame>> telemetry_;
+  std::array<std::vector<double>, 2> excitation_tables_{};
+  std::atomic<int> slot_in_use_{-1};
   bridge::TripleBuffer<LoopCommand> commands_{};
 
   // loop-thread state

@@ -1,0 +1,181 @@
+#include "rt/campaign/runup.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "rt/campaign/frf_campaign.hpp"
+#include "rt/core/error.hpp"
+#include "rt/ident/sine_fit.hpp"
+
+namespace amb::campaign {
+
+namespace {
+constexpr double kRpm = 2 * kPi / 60;
+
+double interpolate(const std::vector<RunupRow>& rows, int plane, double rpm) {
+  if (rows.empty()) return 0.0;
+  if (rpm <= rows.front().speed_rpm) return rows.front().planes[static_cast<size_t>(plane)].amp_m;
+  for (size_t i = 1; i < rows.size(); ++i)
+    if (rows[i].speed_rpm >= rpm) {
+      const auto& a = rows[i - 1];
+      const auto& b = rows[i];
+      const double w = (rpm - a.speed_rpm) / std::max(1e-12, b.speed_rpm - a.speed_rpm);
+      return (1 - w) * a.planes[static_cast<size_t>(plane)].amp_m + w * b.planes[static_cast<size_t>(plane)].amp_m;
+    }
+  return rows.back().planes[static_cast<size_t>(plane)].amp_m;
+}
+}  // namespace
+
+void validate(const RunupConfig& c) {
+  if (!(c.max_rpm > 0) || !std::isfinite(c.max_rpm)) throw ConfigError("/max_rpm", "must be > 0");
+  if (c.max_rpm > c.rated_rpm)
+    throw ConfigError("/max_rpm", "speed " + std::to_string(c.max_rpm) + " rpm is above the rated " +
+                                      std::to_string(c.rated_rpm) + " rpm");
+  if (!(c.accel_rpm_s > 0) || !std::isfinite(c.accel_rpm_s)) throw ConfigError("/accel_rpm_s", "must be > 0");
+  if (!(c.settle_s >= 0)) throw ConfigError("/settle_s", "must be >= 0");
+  if (!(c.dwell_s >= 0)) throw ConfigError("/dwell_s", "must be >= 0");
+  if (!(c.block_s > 0)) throw ConfigError("/block_s", "must be > 0");
+  if (!(c.low_speed_rpm > 0) || c.low_speed_rpm >= c.max_rpm)
+    throw ConfigError("/low_speed_rpm", "must be in (0, max_rpm)");
+  if (!(c.resonance_window > 0 && c.resonance_window < 0.5)) throw ConfigError("/resonance_window", "must be in (0, 0.5)");
+}
+
+std::vector<Table3Row> table3(const std::vector<RunupRow>& rows, const RunupConfig& c,
+                              std::vector<model::ResponsePeak>* peaks_out) {
+  std::vector<double> speeds, sum;
+  for (const auto& r : rows) {
+    if (r.speed_rpm < c.low_speed_rpm) continue;
+    speeds.push_back(r.speed_rpm);
+    sum.push_back(r.planes[0].amp_m + r.planes[1].amp_m + r.planes[2].amp_m);
+  }
+  std::vector<model::ResponsePeak> peaks;
+  if (speeds.size() >= 3) peaks = model::find_peaks(speeds, sum, c.op_min_rpm, c.op_max_rpm, 0.05);
+  std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) { return a.speed_rpm < b.speed_rpm; });
+  if (peaks_out) *peaks_out = peaks;
+  std::vector<Table3Row> t;
+  for (int p = 0; p < 3; ++p) {
+    Table3Row row;
+    row.plane = kPlaneNames[static_cast<size_t>(p)];
+    row.low_m = interpolate(rows, p, c.low_speed_rpm);
+    for (size_t k = 0; k < std::min<size_t>(2, peaks.size()); ++k) {
+      const double nc = peaks[k].speed_rpm;
+      double best = 0, at = nc;
+      for (const auto& r : rows)
+        if (std::abs(r.speed_rpm - nc) <= c.resonance_window * nc && r.planes[static_cast<size_t>(p)].amp_m > best) {
+          best = r.planes[static_cast<size_t>(p)].amp_m;
+          at = r.speed_rpm;
+        }
+      if (k == 0) {
+        row.first_m = best;
+        row.first_rpm = at;
+      } else {
+        row.second_m = best;
+        row.second_rpm = at;
+      }
+    }
+    t.push_back(row);
+  }
+  return t;
+}
+
+RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::function<void(const RunupRow&)>& on_row,
+                      const std::atomic<bool>* abort) {
+  validate(c);
+  SimRig rig = rig_in;
+  rig.backend.speed.source = plant::SpeedProfileConfig::Source::kCommand;
+  rig.backend.speed.max_accel_rad_s2 = c.accel_rpm_s * kRpm;
+  if (rig.backend.plant.max_speed_rpm < c.max_rpm) rig.backend.plant.max_speed_rpm = c.max_rpm + 2 * rig.backend.plant.speed_resolution_rpm;
+  RigSession s(rig);
+  const double ts = s.ts_s();
+  RunupResult out;
+
+  // Tracking state.
+  double theta = 0, prev_speed = 0;
+  bool first_frame = true;
+  bool in_block = false;
+  double block_end_theta = 0, t_sum = 0, w_sum = 0;
+  long n_block = 0;
+  ident::SineFit<6> fit;
+  std::array<double, 3> radius{};
+  auto close_block = [&] {
+    const auto r = fit.solve();
+    RunupRow row;
+    row.index = static_cast<int>(out.rows.size());
+    row.t_s = t_sum / static_cast<double>(n_block);
+    row.speed_rpm = w_sum / static_cast<double>(n_block) / kRpm;
+    for (int p = 0; p < 3; ++p) {
+      const cdouble X = r.phasor[static_cast<size_t>(2 * p)], Y = r.phasor[static_cast<size_t>(2 * p + 1)];
+      const cdouble j(0, 1);
+      auto& pr = row.planes[static_cast<size_t>(p)];
+      pr.amp_m = 0.5 * (std::abs(X + j * Y) + std::abs(X - j * Y));
+      pr.phase_rad = std::arg(X);
+      pr.radius_m = radius[static_cast<size_t>(p)];
+    }
+    out.rows.push_back(row);
+    if (on_row) on_row(out.rows.back());
+  };
+  auto sink = [&](const loop::TelemetryFrame& f) {
+    if (!first_frame) theta += 0.5 * (prev_speed + f.speed_rad_s) * ts;
+    first_frame = false;
+    prev_speed = f.speed_rad_s;
+    out.reached_rpm = std::max(out.reached_rpm, f.speed_rad_s / kRpm);
+    for (int p = 0; p < 3; ++p)
+      out.max_radius_m[static_cast<size_t>(p)] = std::max(out.max_radius_m[static_cast<size_t>(p)],
+          std::hypot(f.monitored_m[static_cast<size_t>(2 * p)], f.monitored_m[static_cast<size_t>(2 * p + 1)]));
+    if (!in_block) {
+      if (f.speed_rad_s / kRpm < c.min_speed_rpm) return;
+      const double revs = std::max(1.0, std::round(c.block_s * f.speed_rad_s / (2 * kPi)));
+      block_end_theta = theta + 2 * kPi * revs;
+      fit = ident::SineFit<6>();
+      t_sum = w_sum = 0;
+      n_block = 0;
+      radius = {};
+      in_block = true;
+    }
+    std::array<double, 6> x{};
+    for (size_t i = 0; i < 6; ++i) x[i] = f.monitored_m[i];
+    fit.add_phase(theta, x);
+    for (int p = 0; p < 3; ++p)
+      radius[static_cast<size_t>(p)] = std::max(radius[static_cast<size_t>(p)], std::hypot(x[static_cast<size_t>(2 * p)], x[static_cast<size_t>(2 * p + 1)]));
+    t_sum += f.t_s;
+    w_sum += f.speed_rad_s;
+    ++n_block;
+    if (theta >= block_end_theta) {
+      close_block();
+      in_block = false;
+    }
+  };
+  auto check_abort = [&] {
+    if (abort != nullptr && abort->load()) throw CampaignAborted();
+  };
+  const auto chunk = static_cast<std::int64_t>(std::llround(0.05 / ts));
+  // Settle at rest, then command the top speed and follow the ramp.
+  for (std::int64_t left = static_cast<std::int64_t>(std::llround(c.settle_s / ts)); left > 0; left -= chunk) {
+    check_abort();
+    s.run(std::min(left, chunk), sink);
+  }
+  loop::LoopCommand cmd = s.last_command();
+  cmd.speed_command_rad_s = c.max_rpm * kRpm;
+  s.command(cmd);
+  const double ramp_s = c.max_rpm / c.accel_rpm_s;
+  const auto ramp_ticks = static_cast<std::int64_t>(std::ceil((ramp_s + c.dwell_s) / ts));
+  for (std::int64_t left = ramp_ticks; left > 0; left -= chunk) {
+    check_abort();
+    s.run(std::min(left, chunk), sink);
+  }
+  out.ticks = s.tick();
+  out.rig_time_s = static_cast<double>(out.ticks) * ts;
+  out.table3 = table3(out.rows, c, &out.peaks);
+  for (int p = 0; p < 3; ++p) {
+    std::vector<double> sp, a;
+    for (const auto& r : out.rows) {
+      sp.push_back(r.speed_rpm);
+      a.push_back(r.planes[static_cast<size_t>(p)].amp_m);
+    }
+    if (sp.size() >= 3) out.plane_peaks[static_cast<size_t>(p)] = model::find_peaks(sp, a, c.op_min_rpm, c.op_max_rpm, 0.05);
+  }
+  return out;
+}
+
+}  // namespace amb::campaign

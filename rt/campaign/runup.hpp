@@ -1,0 +1,97 @@
+// Unbalance run-up (paper section 5, Figs. 12-15, Table 3): the rig spins
+// from rest to the top speed under the drive's acceleration limit with an
+// unbalance at the disk, and the synchronous (1x) response at the three
+// monitored planes (AMB 1, disk, AMB 2) is tracked over speed.
+//
+// Tracking analysis: the rotor angle is integrated from the telemetry's
+// speed by the trapezoid rule, which is the plant's own (exact) rule for a
+// speed linear over a tick, so the phase reference is the unbalance's. Over
+// blocks of whole revolutions (about block_s long, at least one) a
+// least-squares fit of x = a cos(theta) + b sin(theta) + c per channel (rt/
+// ident/sine_fit.hpp, exact for a steady 1x response) gives the 1x phasors X,
+// Y of each plane. The 1x orbit is an ellipse with forward and backward
+// circular parts |X + jY| / 2 and |X - jY| / 2; its semi-major axis (their
+// sum) is the amplitude reported, the phase is that of X. The block's largest
+// instantaneous radius is reported alongside (it includes non-synchronous
+// motion).
+//
+// Resonances: peaks of the summed plane amplitudes over speed (API 684 peak
+// finding, rt/model/analysis.hpp), the first two above the low speed are
+// the 1st and 2nd resonance of Table 3; each plane's value there is its
+// largest amplitude within +-window of that speed. The low-speed value is the
+// amplitude interpolated at low_speed_rpm (900 rpm in the paper).
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rt/campaign/rig_session.hpp"
+#include "rt/model/analysis.hpp"
+
+namespace amb::campaign {
+
+struct RunupConfig {
+  double max_rpm = 10000.0;          ///< at most the rated 10,000 rpm
+  double accel_rpm_s = 10000.0 / 60; ///< drive ramp (60 s to the top speed)
+  double settle_s = 0.5;             ///< levitated at rest before spinning
+  double dwell_s = 0.2;              ///< held at the top speed at the end
+  double block_s = 0.05;             ///< tracking block, whole revolutions
+  double min_speed_rpm = 120.0;      ///< no 1x analysis below
+  double low_speed_rpm = 900.0;      ///< Table 3's low speed
+  double resonance_window = 0.1;     ///< +- fraction of the resonance speed
+  double op_min_rpm = 8000.0, op_max_rpm = 10000.0;  ///< API 684 operating range
+  double rated_rpm = 10000.0;
+};
+
+/// Throws ConfigError (/max_rpm above rated, /accel_rpm_s <= 0, ...).
+void validate(const RunupConfig& c);
+
+inline constexpr std::array<const char*, 3> kPlaneNames = {"amb1", "disk", "amb2"};
+
+struct PlaneResponse {
+  double amp_m = 0.0;     ///< 1x semi-major axis
+  double phase_rad = 0.0; ///< of the x phasor, relative to the unbalance
+  double radius_m = 0.0;  ///< largest |(x, y)| in the block
+};
+
+struct RunupRow {
+  int index = 0;
+  double t_s = 0.0;        ///< block middle
+  double speed_rpm = 0.0;  ///< block mean
+  std::array<PlaneResponse, 3> planes{};
+};
+
+struct Table3Row {
+  std::string plane;
+  double low_m = 0.0;
+  std::optional<double> first_m, first_rpm, second_m, second_rpm;
+};
+
+struct RunupResult {
+  std::vector<RunupRow> rows;
+  std::vector<model::ResponsePeak> peaks;  ///< of the summed amplitude
+  std::array<std::vector<model::ResponsePeak>, 3> plane_peaks;  ///< API 684 per plane
+  std::vector<Table3Row> table3;
+  std::array<double, 3> max_radius_m{};
+  double reached_rpm = 0.0;
+  std::int64_t ticks = 0;
+  double rig_time_s = 0.0;
+};
+
+/// rig.backend must carry the unbalance; its speed source is set here
+/// (the drive follows the loop's speed command at accel_rpm_s). on_row runs
+/// on the calling thread for every block; abort is polled every block and
+/// throws CampaignAborted. A rig fault throws RigFault.
+RunupResult run_runup(const SimRig& rig, const RunupConfig& config,
+                      const std::function<void(const RunupRow&)>& on_row = {},
+                      const std::atomic<bool>* abort = nullptr);
+
+/// Table 3 from rows (also used to recompute it from stored rows).
+std::vector<Table3Row> table3(const std::vector<RunupRow>& rows, const RunupConfig& config,
+                              std::vector<model::ResponsePeak>* peaks = nullptr);
+
+}  // namespace amb::campaign
