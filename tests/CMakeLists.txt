@@ -51,3 +51,25 @@ endforeach()
 # Layering: the numerical core must not link JSON, network or database code.
 add_test(NAME layering.core_has_no_json_or_net COMMAND ${CMAKE_COMMAND}
   -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+
+# ---------------------------------------------------------------------------
+# ambd (daemon/): handler unit tests without sockets, integration tests against
+# a real ambd on a loopback port, the kill -9 crash-safety loop, and the fuzz
+# targets' ctest hook (AMB_FUZZ=1; see tests/fuzz/run.sh).
+if(TARGET ambd)
+amb_unit_tests(test_daemon daemon amb_daemon_core)
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME daemon.integration
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_integration_test.py
+            --ambd $<TARGET_FILE:ambd> --amb $<TARGET_FILE:amb>)
+  set_tests_properties(daemon.integration PROPERTIES LABELS integration TIMEOUT 300)
+  add_test(NAME daemon.crash_safety
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_crash_test.py
+            --ambd $<TARGET_FILE:ambd> --loops 20)
+  set_tests_properties(daemon.crash_safety PROPERTIES LABELS integration TIMEOUT 300)
+endif()
+add_test(NAME daemon.fuzz COMMAND ${CMAKE_COMMAND} -E env AMB_MAIN_BUILD=${PROJECT_BINARY_DIR}
+  bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh --ctest)
+set_tests_properties(daemon.fuzz PROPERTIES LABELS fuzz TIMEOUT 900 SKIP_RETURN_CODE 77)
+endif()  # TARGET ambd

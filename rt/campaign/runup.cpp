@@ -41,8 +41,34 @@ void validate(const RunupConfig& c) {
   if (!(c.resonance_window > 0 && c.resonance_window < 0.5)) throw ConfigError("/resonance_window", "must be in (0, 0.5)");
 }
 
+std::vector<size_t> prominent_peaks(const std::vector<double>& y, double min_prominence) {
+  std::vector<size_t> out;
+  const size_t n = y.size();
+  for (size_t i = 1; i + 1 < n; ++i) {
+    if (!(y[i] > y[i - 1] && y[i] >= y[i + 1])) continue;
+    // Valley to the left until higher ground (or the end), likewise right.
+    double left = y[i], right = y[i];
+    bool higher_left = false, higher_right = false;
+    for (size_t k = i; k-- > 0;) {
+      if (y[k] > y[i]) { higher_left = true; break; }
+      left = std::min(left, y[k]);
+    }
+    for (size_t k = i + 1; k < n; ++k) {
+      if (y[k] > y[i]) { higher_right = true; break; }
+      right = std::min(right, y[k]);
+    }
+    // Without higher ground on a side, that side's valley is the curve's end.
+    const double base = higher_left && higher_right ? std::max(left, right)
+                        : higher_left                ? left
+                        : higher_right               ? right
+                                                     : std::max(left, right);
+    if (y[i] - base >= min_prominence * y[i]) out.push_back(i);
+  }
+  return out;
+}
+
 std::vector<Table3Row> table3(const std::vector<RunupRow>& rows, const RunupConfig& c,
-                              std::vector<model::ResponsePeak>* peaks_out) {
+                              std::vector<model::ResponsePeak>* peaks_out, const std::vector<double>* resonance_rpm) {
   std::vector<double> speeds, sum;
   for (const auto& r : rows) {
     if (r.speed_rpm < c.low_speed_rpm) continue;
@@ -50,16 +76,27 @@ std::vector<Table3Row> table3(const std::vector<RunupRow>& rows, const RunupConf
     sum.push_back(r.planes[0].amp_m + r.planes[1].amp_m + r.planes[2].amp_m);
   }
   std::vector<model::ResponsePeak> peaks;
-  if (speeds.size() >= 3) peaks = model::find_peaks(speeds, sum, c.op_min_rpm, c.op_max_rpm, 0.05);
-  std::sort(peaks.begin(), peaks.end(), [](const auto& a, const auto& b) { return a.speed_rpm < b.speed_rpm; });
+  if (speeds.size() >= 3) {
+    const auto all = model::find_peaks(speeds, sum, c.op_min_rpm, c.op_max_rpm, 0.0);
+    for (size_t i : prominent_peaks(sum, c.min_prominence)) {
+      const model::ResponsePeak* best = nullptr;
+      for (const auto& pk : all)
+        if (!best || std::abs(pk.speed_rpm - speeds[i]) < std::abs(best->speed_rpm - speeds[i])) best = &pk;
+      if (best && std::abs(best->speed_rpm - speeds[i]) < 0.05 * speeds[i]) peaks.push_back(*best);
+    }
+  }
   if (peaks_out) *peaks_out = peaks;
+  std::vector<double> at_speeds;
+  if (resonance_rpm) at_speeds = *resonance_rpm;
+  else
+    for (const auto& p : peaks) at_speeds.push_back(p.speed_rpm);
   std::vector<Table3Row> t;
   for (int p = 0; p < 3; ++p) {
     Table3Row row;
     row.plane = kPlaneNames[static_cast<size_t>(p)];
     row.low_m = interpolate(rows, p, c.low_speed_rpm);
-    for (size_t k = 0; k < std::min<size_t>(2, peaks.size()); ++k) {
-      const double nc = peaks[k].speed_rpm;
+    for (size_t k = 0; k < std::min<size_t>(2, at_speeds.size()); ++k) {
+      const double nc = at_speeds[k];
       double best = 0, at = nc;
       for (const auto& r : rows)
         if (std::abs(r.speed_rpm - nc) <= c.resonance_window * nc && r.planes[static_cast<size_t>(p)].amp_m > best) {
@@ -173,7 +210,16 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
       sp.push_back(r.speed_rpm);
       a.push_back(r.planes[static_cast<size_t>(p)].amp_m);
     }
-    if (sp.size() >= 3) out.plane_peaks[static_cast<size_t>(p)] = model::find_peaks(sp, a, c.op_min_rpm, c.op_max_rpm, 0.05);
+    if (sp.size() < 3) continue;
+    // API 684 evaluation (rt/model/analysis.hpp) of every local maximum, kept
+    // where the maximum is prominent.
+    const auto all = model::find_peaks(sp, a, c.op_min_rpm, c.op_max_rpm, 0.0);
+    for (size_t i : prominent_peaks(a, c.min_prominence)) {
+      const model::ResponsePeak* best = nullptr;
+      for (const auto& pk : all)
+        if (!best || std::abs(pk.speed_rpm - sp[i]) < std::abs(best->speed_rpm - sp[i])) best = &pk;
+      if (best && std::abs(best->speed_rpm - sp[i]) < 0.05 * sp[i]) out.plane_peaks[static_cast<size_t>(p)].push_back(*best);
+    }
   }
   return out;
 }

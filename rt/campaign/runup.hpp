@@ -15,10 +15,16 @@
 // instantaneous radius is reported alongside (it includes non-synchronous
 // motion).
 //
-// Resonances: peaks of the summed plane amplitudes over speed (API 684 peak
-// finding, rt/model/analysis.hpp), the first two above the low speed are
-// the 1st and 2nd resonance of Table 3; each plane's value there is its
-// largest amplitude within +-window of that speed. The low-speed value is the
+// Resonances: peaks of the summed plane amplitudes over speed whose
+// topographic prominence (height above the higher of the two valleys that
+// separate it from higher ground) is at least `min_prominence` of their
+// height -- the tracking of a fast sweep ripples (transient ringing beats
+// with the 1x response), and a ripple is not a resonance. The first two
+// above the low speed are the 1st and 2nd resonance of Table 3; each plane's
+// value there is its largest amplitude within +-window of that speed. To
+// compare controllers at the same modes (the paper's Table 3), pass the
+// baseline's resonance speeds to table3(). API 684 figures (amplification
+// factor, separation margin) are evaluated per plane on those peaks. The low-speed value is the
 // amplitude interpolated at low_speed_rpm (900 rpm in the paper).
 #pragma once
 
@@ -43,6 +49,7 @@ struct RunupConfig {
   double min_speed_rpm = 120.0;      ///< no 1x analysis below
   double low_speed_rpm = 900.0;      ///< Table 3's low speed
   double resonance_window = 0.1;     ///< +- fraction of the resonance speed
+  double min_prominence = 0.3;       ///< fraction of a peak's height
   double op_min_rpm = 8000.0, op_max_rpm = 10000.0;  ///< API 684 operating range
   double rated_rpm = 10000.0;
 };
@@ -91,7 +98,13 @@ RunupResult run_runup(const SimRig& rig, const RunupConfig& config,
                       const std::atomic<bool>* abort = nullptr);
 
 /// Table 3 from rows (also used to recompute it from stored rows).
+/// With `resonance_rpm` (e.g. the baseline run's resonances) the values are
+/// taken around those speeds instead of this run's own peaks.
 std::vector<Table3Row> table3(const std::vector<RunupRow>& rows, const RunupConfig& config,
-                              std::vector<model::ResponsePeak>* peaks = nullptr);
+                              std::vector<model::ResponsePeak>* peaks = nullptr,
+                              const std::vector<double>* resonance_rpm = nullptr);
+
+/// Indices of the prominent local maxima of a curve (see the header).
+std::vector<size_t> prominent_peaks(const std::vector<double>& y, double min_prominence);
 
 }  // namespace amb::campaign

@@ -7,7 +7,7 @@
 // --boundary supported` and a request file saying the same are one path
 // through one validator. Errors go to stderr as RFC 9457 problem details
 // (with a JSON pointer to the field) and exit with status 2; numerical
-// failures exit with 3.
+// failures exit with 3, a rig fault during a campaign with 4.
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -17,6 +17,7 @@
 
 #include "rt/core/error.hpp"
 #include "rt/design/rotor/rotor_plant.hpp"
+#include "rt/tools/codec/campaign_commands.hpp"
 #include "rt/tools/codec/design_commands.hpp"
 #include "rt/tools/codec/model_commands.hpp"
 #include "rt/tools/codec/rig_command.hpp"
@@ -49,6 +50,19 @@ commands (rig loop; request: schema/rig_request.schema.json):
   rig         run the 10 kHz loop on the simulated rig and print its statistics
               (--seconds S, --mode virtual|realtime, --engine linear|nonlinear, --speed-rpm X,
                --controller FILE, --unbalance-kgm ME, --io sim|udp --peer-port N --udp-timeout-us T)
+
+commands (campaigns on the simulated rig; schemas frf_request, validation_request, runup_request,
+step_test_request, paper_request):
+  frf         FRF campaign, stepped sine in closed loop, G = Y U^+ (--frequencies START:STOP:N,
+              --method stepped-sine|multisine, --threads N, --rig-kx-scale X --rig-ki-scale X
+              --rig-delay-s T --noise-rms-m N)
+  validate    fit kx, ki and delay to a measured FRF (--measured FILE: an frf result)
+  runup       unbalance run-up to --max-rpm at --accel-rpm-s with --unbalance-kgm, Table 3
+              (--controller FILE, default the paper PID)
+  step-test   20 N step at the plant input (--force-n F, --controller FILE)
+  paper       the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3
+              (--frequencies START:STOP:N for a shorter campaign, --csv FILE for Table 3)
+  Campaigns print progress to stderr with --progress.
 
 options:
   --request FILE|-   request JSON (schema/model_request.schema.json); flags override its fields
@@ -115,7 +129,10 @@ int main(int argc, char** argv) {
     bool known = false, design = false;
     for (const auto& n : amb::codec::model_command_names()) known |= n == cmd;
     for (const auto& n : amb::codec::design_command_names()) design |= n == cmd;
-    known |= design || cmd == "rig";
+    const bool campaign = cmd == "frf" || cmd == "validate" || cmd == "runup" || cmd == "step-test" || cmd == "paper";
+    known |= design || cmd == "rig" || campaign;
+    std::string csv_path;
+    bool progress = false;
     if (!known) throw UsageError("unknown command '" + cmd + "' (see amb --help)");
     json req = json::object();
     json over = json::object();
@@ -167,6 +184,27 @@ int main(int argc, char** argv) {
       else if (a == "--udp-timeout-us") over["udp_timeout_us"] = number(value(), a);
       else if (a == "--unbalance-kgm") over["unbalance_kg_m"] = number(value(), a);
       else if (a == "--out") out_path = value();
+      else if (a == "--csv") csv_path = value();
+      else if (a == "--progress") progress = true;
+      else if (a == "--threads") over["threads"] = static_cast<int>(number(value(), a));
+      else if (a == "--seed") over["seed"] = static_cast<int>(number(value(), a));
+      else if (a == "--method") over["method"] = value();
+      else if (a == "--measured") over["measured"] = amb::codec::parse_json(read_file(value(), a));
+      else if (a == "--max-rpm") over["max_rpm"] = number(value(), a);
+      else if (a == "--accel-rpm-s") over["accel_rpm_s"] = number(value(), a);
+      else if (a == "--force-n") over["force_n"] = number(value(), a);
+      else if (a == "--noise-rms-m") over["rig"]["noise_rms_m"] = number(value(), a);
+      else if (a == "--rig-kx-scale") over["rig"]["kx_scale"] = number(value(), a);
+      else if (a == "--rig-ki-scale") over["rig"]["ki_scale"] = number(value(), a);
+      else if (a == "--rig-delay-s") over["rig"]["delay_s"] = number(value(), a);
+      else if (a == "--frequencies") {
+        const auto p = split(value(), ':');
+        if (p.size() != 3) throw UsageError("--frequencies takes START:STOP:N");
+        const json f = {{"start_hz", number(p[0], a)}, {"stop_hz", number(p[1], a)},
+                        {"count", static_cast<int>(number(p[2], a))}};
+        if (cmd == "paper") over["frf"]["frequencies"] = f;
+        else over["frequencies"] = f;
+      }
       else throw UsageError("unknown option '" + a + "' (see amb --help)");
     }
     if (!req.is_object()) throw amb::ConfigError("", "the request must be a JSON object");
@@ -188,11 +226,28 @@ int main(int argc, char** argv) {
       for (auto it = pid_flags.begin(); it != pid_flags.end(); ++it) base[it.key()] = it.value();
       req["pid"] = json::array({base});  // one entry: the same gains on every AMB
     }
-    if (cmd != "rig" && !req.contains("rotor") && !req.contains("preset") && !req.contains("plant"))
+    if (cmd != "rig" && !campaign && !req.contains("rotor") && !req.contains("preset") && !req.contains("plant"))
       req["preset"] = "paper-rig";
-    const json result = cmd == "rig" ? amb::codec::run_rig(req)
-                        : design     ? amb::codec::run_design_command(cmd, req)
-                                     : amb::codec::run_model_command(cmd, req);
+    json result;
+    if (campaign) {
+      const auto* kind = amb::codec::find_run_kind(cmd == "validate" ? "validation" : cmd);
+      amb::codec::RunContext ctx;
+      if (progress)
+        ctx.progress = [](double done, double total) {
+          std::cerr << "progress " << done << " / " << total << "\n";
+        };
+      result = kind->run(req, ctx);
+    } else {
+      result = cmd == "rig" ? amb::codec::run_rig(req)
+               : design     ? amb::codec::run_design_command(cmd, req)
+                            : amb::codec::run_model_command(cmd, req);
+    }
+    if (!csv_path.empty()) {
+      if (cmd != "paper") throw UsageError("--csv is for the paper command (Table 3)");
+      std::ofstream f(csv_path);
+      if (!f) throw amb::ConfigError("", "--csv: cannot write '" + csv_path + "'");
+      f << amb::codec::table3_csv(result);
+    }
     if (out_path.empty()) {
       std::cout << result.dump(2) << "\n";
     } else {
@@ -211,6 +266,9 @@ int main(int argc, char** argv) {
   } catch (const amb::NumericError& e) {
     problem("Numerical failure", e.what(), "", 500);
     return 3;
+  } catch (const amb::campaign::RigFault& e) {
+    problem("Rig fault", e.what(), "", 409);
+    return 4;
   } catch (const std::exception& e) {
     problem("Internal error", e.what(), "", 500);
     return 4;
