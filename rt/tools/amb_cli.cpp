@@ -8,6 +8,7 @@
 // through one validator. Errors go to stderr as RFC 9457 problem details
 // (with a JSON pointer to the field) and exit with status 2; numerical
 // failures exit with 3, a rig fault during a campaign with 4.
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -232,9 +233,13 @@ int main(int argc, char** argv) {
     if (campaign) {
       const auto* kind = amb::codec::find_run_kind(cmd == "validate" ? "validation" : cmd);
       amb::codec::RunContext ctx;
+      const auto t0 = std::chrono::steady_clock::now();
       if (progress)
-        ctx.progress = [](double done, double total) {
-          std::cerr << "progress " << done << " / " << total << "\n";
+        ctx.progress = [t0](double done, double total) {
+          const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          std::cerr << "progress " << done << " / " << total;
+          if (done > 0 && total > done) std::cerr << ", eta " << el / done * (total - done) << " s";
+          std::cerr << "\n";
         };
       result = kind->run(req, ctx);
     } else {
