@@ -63,6 +63,8 @@ step_test_request, paper_request):
   step-test   20 N step at the plant input (--force-n F, --controller FILE)
   paper       the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3
               (--frequencies START:STOP:N for a shorter campaign, --csv FILE for Table 3)
+  run         a campaign file {"kind": K, "params": {...}} (any run kind of the daemon) -- the headless
+              entry point of CI jobs and the container: exit 0 when it completed
   Campaigns print progress to stderr with --progress.
 
 options:
@@ -130,7 +132,8 @@ int main(int argc, char** argv) {
     bool known = false, design = false;
     for (const auto& n : amb::codec::model_command_names()) known |= n == cmd;
     for (const auto& n : amb::codec::design_command_names()) design |= n == cmd;
-    const bool campaign = cmd == "frf" || cmd == "validate" || cmd == "runup" || cmd == "step-test" || cmd == "paper";
+    const bool campaign = cmd == "frf" || cmd == "validate" || cmd == "runup" || cmd == "step-test" || cmd == "paper" ||
+                          cmd == "run";
     known |= design || cmd == "rig" || campaign;
     std::string csv_path;
     bool progress = false;
@@ -231,7 +234,18 @@ int main(int argc, char** argv) {
       req["preset"] = "paper-rig";
     json result;
     if (campaign) {
-      const auto* kind = amb::codec::find_run_kind(cmd == "validate" ? "validation" : cmd);
+      const amb::codec::RunKind* kind = nullptr;
+      if (cmd == "run") {
+        // A campaign file: {"kind": <run kind>, "params": {...}} (the daemon's POST /api/v1/runs body).
+        if (!req.contains("kind") || !req.at("kind").is_string())
+          throw amb::ConfigError("/kind", "a campaign file names its run kind");
+        kind = amb::codec::find_run_kind(req.at("kind").get<std::string>());
+        if (kind == nullptr) throw amb::ConfigError("/kind", "unknown run kind '" + req.at("kind").get<std::string>() + "'");
+        json params = req.value("params", json::object());
+        req = params;
+      } else {
+        kind = amb::codec::find_run_kind(cmd == "validate" ? "validation" : cmd);
+      }
       amb::codec::RunContext ctx;
       const auto t0 = std::chrono::steady_clock::now();
       if (progress)
