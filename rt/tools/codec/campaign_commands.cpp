@@ -294,6 +294,11 @@ json runup_campaign_json(const json& req, const RunContext& ctx, campaign::SimRi
     throw RunAborted();
   }
   ctx.report(total, total);
+  std::vector<double> requested;
+  if (!baseline_rpm && req.contains("table3_at_rpm")) {
+    requested = req.at("table3_at_rpm").get<std::vector<double>>();
+    baseline_rpm = &requested;
+  }
   if (baseline_rpm) r.table3 = campaign::table3(r.rows, c, nullptr, baseline_rpm);
   json out = runup_json(r);
   if (baseline_rpm) out["table3"]["at_baseline_resonances_rpm"] = *baseline_rpm;
