@@ -9,8 +9,10 @@ namespace amb::campaign {
 
 RigSession::RigSession(const SimRig& rig) : rig_(rig) {
   if (!rig_.safe_controller) throw ConfigError("/controller", "a safe PID controller is required");
-  // Chunks of half the ring: a chunk never overflows it.
-  if (rig_.loop.telemetry_capacity < 1024) rig_.loop.telemetry_capacity = 1024;
+  // Chunks of half the ring: a chunk never overflows it. The ring is drained
+  // on this thread after every chunk, so 2048 frames suffice; a small ring is
+  // cheap to allocate anew at every restart (a campaign point).
+  rig_.loop.telemetry_capacity = 2048;
   backend_ = std::make_unique<io::SimBackend>(rig_.backend);
   buffer_.resize(rig_.loop.telemetry_capacity);
   start_loop();

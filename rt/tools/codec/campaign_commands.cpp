@@ -121,7 +121,6 @@ campaign::SimRig sim_rig(const model::RotorDescription& rotor, const json& rig, 
   if (rig.contains("amplifier_bandwidth_hz"))
     r.backend.chain.amplifier_bandwidth_hz = rig.at("amplifier_bandwidth_hz").get<double>();
   r.loop.period_ns = static_cast<std::int64_t>(std::llround(cf.ts_s * 1e9));
-  r.loop.telemetry_capacity = 8192;
   ControllerFile safe = cf;
   safe.kind = "pid";
   safe.state_space.reset();
