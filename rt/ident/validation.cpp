@@ -181,8 +181,12 @@ FitResult fit_frf(const FrfData& meas, const std::vector<FitParameter>& params, 
   out.fitted_frf = model(out.fitted, meas.frequencies_hz);
   std::vector<CMat> g1_fit;
   for (size_t k : res.freq_index) g1_fit.push_back(out.fitted_frf[k]);
-  out.error_before = frf_error(g0_fit, meas_fit, opt.pairs);
-  out.error_after = frf_error(g1_fit, meas_fit, opt.pairs);
+  // Plain RMS over the points the fit used (coherent enough), unweighted.
+  std::vector<std::vector<double>> used_mask = res.weight;
+  for (auto& w : used_mask)
+    for (double& v : w) v = v > 0 ? 1.0 : 0.0;
+  out.error_before = frf_error(g0_fit, meas_fit, opt.pairs, used_mask);
+  out.error_after = frf_error(g1_fit, meas_fit, opt.pairs, used_mask);
   out.weighted_before = frf_error(g0_fit, meas_fit, opt.pairs, res.weight);
   out.weighted_after = frf_error(g1_fit, meas_fit, opt.pairs, res.weight);
   return out;

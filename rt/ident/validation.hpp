@@ -50,7 +50,7 @@ struct FitResult {
   std::vector<std::string> names;
   std::vector<double> initial, fitted, ci95;  ///< ci95: half-width of the 95 % interval
   Mat covariance;
-  FrfError error_before, error_after;            ///< plain RMS over every fitted point and pair
+  FrfError error_before, error_after;            ///< plain RMS over the points and pairs fitted (coherence >= min)
   FrfError weighted_before, weighted_after;      ///< weighted by the fit's weights (frf_error)
   std::vector<CMat> initial_frf, fitted_frf;
   int evaluations = 0;

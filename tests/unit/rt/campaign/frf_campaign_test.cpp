@@ -51,12 +51,16 @@ TEST(FrfCampaign, EstimatorIsExactOnANoiseFreeRigOnceTransientsDecay) {
   const auto res = run_frf_campaign(rig, c);
   const io::SimBackend backend(rig.backend);
   const auto exact = exact_frf(backend, c.frequencies_hz);
+  double worst = 0;
   for (size_t k = 0; k < exact.size(); ++k) {
+    worst = std::max(worst, rel_error(res.points[k].G, exact[k]));
     EXPECT_LT(rel_error(res.points[k].G, exact[k]), 1e-6) << c.frequencies_hz[k] << " Hz";
     // In-plane entries: a clean sine, coherence 1 (cross-plane outputs carry
     // no response at standstill, coherence 0).
     for (int i = 0; i < 4; ++i) EXPECT_GT(res.points[k].coherence(i, i), 1 - 1e-9) << c.frequencies_hz[k];
   }
+  std::printf("transients decayed: worst relative FRF error %.3e\n", worst);
+  RecordProperty("worst_relative_error", std::to_string(worst));
 }
 
 // The paper's record lengths (11,000 samples, 2,000 discarded) leave part of
