@@ -18,6 +18,9 @@ import urllib.error
 import urllib.request
 
 RIG = {"kx_scale": 1.12, "ki_scale": 0.93, "delay_s": 150e-6, "noise_rms_m": 0.5e-6}
+# The LQG settings `amb paper` uses on the validated model (Table 2's structure; see docs/PAPER_RIG.md).
+LQG = {"LQG1": {"preset": "LQG1", "q_rest": 0.7, "qe_scale": 50.0},
+       "LQG2": {"preset": "LQG2", "q_rest": 1.0, "qe_scale": 15.0}}
 
 
 class ApiError(Exception):
@@ -123,7 +126,7 @@ def main():
         for preset in ("LQG1", "LQG2"):
             run, _ = c.run("design-lqg", {"rotor": val["rotor"],
                                           "loop": {"computation_delay_samples": val["loop"]["computation_delay_samples"]},
-                                          "lqg": {"preset": preset}})
+                                          "lqg": LQG[preset]})
             ctrl[preset] = run["controller_id"]
         # Swap each onto the running rig (refused if it would be unstable), then back to the PID.
         c.request("POST", "/api/v1/rig/commands", {"command": "levitate"})

@@ -1,6 +1,8 @@
 #include "rt/tools/codec/campaign_commands.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <sstream>
 
@@ -324,6 +326,24 @@ json step_json(const campaign::StepTestResult& r, const std::vector<double>& res
           {"trace", {{"t_s", t}, {"y_um", y}}}};
 }
 
+/// Resonances of the PID-stabilised plane plant (the modes a step excites
+/// with the rotor levitated): oscillatory poles above 5 Hz with zeta < 0.5,
+/// below 700 Hz, frequency ascending.
+std::vector<double> pid_resonances_hz(const model::RotorDescription& rotor, const ControllerFile& cf) {
+  const auto fem = model::assemble(rotor);
+  const auto loop = design::rotor::paper_rig_loop();
+  const auto sp = design::rotor::pid_stabilised(design::rotor::plane_plant(fem, loop), cf.pid);
+  const Eigen::ComplexEigenSolver<Mat> es(sp.continuous.A, false);
+  std::vector<double> f;
+  for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) {
+    const cdouble l = es.eigenvalues()(i);
+    const double wn = std::abs(l), hz = l.imag() / (2 * kPi);
+    if (hz > 5 && hz < 700 && -l.real() / wn < 0.5) f.push_back(hz);
+  }
+  std::sort(f.begin(), f.end());
+  return f;
+}
+
 std::vector<double> bending_hz(const model::RotorDescription& rotor, size_t n) {
   const json m = run_model_command("modes", {{"rotor", to_json(rotor)}, {"count", static_cast<int>(n + 1)}});
   std::vector<double> f = m.at("bending_hz").get<std::vector<double>>();
@@ -337,7 +357,13 @@ json step_campaign_json(const json& req, const campaign::SimRig& rig, const mode
   c.channel = req.value("channel", c.channel);
   c.t_on_s = req.value("t_on_s", c.t_on_s);
   c.duration_s = req.value("duration_s", c.duration_s);
-  c.resonance_hz = req.contains("resonance_hz") ? req.at("resonance_hz").get<std::vector<double>>() : bending_hz(rotor, 3);
+  if (req.contains("resonance_hz")) {
+    c.resonance_hz = req.at("resonance_hz").get<std::vector<double>>();
+  } else {
+    ControllerFile pid = request_controller(req);
+    if (pid.pid.size() == 1) pid.pid.push_back(pid.pid.front());
+    c.resonance_hz = pid_resonances_hz(rotor, pid);
+  }
   const auto r = campaign::run_step_test(rig, c);
   json out = step_json(r, c.resonance_hz);
   out["force_n"] = c.force_n;
@@ -489,9 +515,14 @@ json run_paper(const json& req, const RunContext& ctx) {
                        {"truth", rig}};
   // 3. LQG1 and LQG2 from the validated model.
   json controllers = {{"PID", pid}};
+  // Table 2's weights give zone D on the validated model (delay 1.5 samples):
+  // these settings (docs/PAPER_RIG.md, from a 90-design study) keep the
+  // paper's structure -- modal weights, 6 states -- and stay in zone C.
+  const json tuned = {{"LQG1", {{"q_rest", 0.7}, {"qe_scale", 50.0}}}, {"LQG2", {{"q_rest", 1.0}, {"qe_scale", 15.0}}}};
   for (const char* preset : {"LQG1", "LQG2"}) {
     ctx.check_abort();
-    json lqg = with_overrides({{"preset", preset}}, req.value("lqg", json::object()));
+    json lqg = with_overrides(with_overrides({{"preset", preset}}, tuned.at(preset)), req.value("lqg", json::object()));
+    lqg = with_overrides(lqg, req.value(std::string(preset) == "LQG1" ? "lqg1" : "lqg2", json::object()));
     json dreq = {{"rotor", val.at("rotor")},
                  {"loop", {{"computation_delay_samples", val.at("loop").at("computation_delay_samples")}}},
                  {"lqg", lqg}};
@@ -499,7 +530,8 @@ json run_paper(const json& req, const RunContext& ctx) {
   }
   finish_stage(5);
   out["designs"] = json::object();
-  for (const char* k : {"LQG1", "LQG2"}) out["designs"][k] = {{"checks", controllers[k].at("checks")}};
+  for (const char* k : {"LQG1", "LQG2"})
+    out["designs"][k] = {{"checks", controllers[k].at("checks")}, {"lqg", controllers[k].at("design").value("weights", json())}};
   // 4. Step tests and 5. run-ups on the rig, per controller.
   out["step_tests"] = json::object();
   out["runups"] = json::object();
@@ -550,19 +582,26 @@ json run_paper(const json& req, const RunContext& ctx) {
       if (r["controller"] == k && r["plane"] == campaign::kPlaneNames[plane] && r[f].is_number()) return r[f].get<double>();
     return std::nan("");
   };
-  bool lqg1_first = true, lqg2_first = true, lqg2_second = true, low_grows = true;
-  for (size_t p = 0; p < 3; ++p) {
-    lqg1_first = lqg1_first && ratio("LQG1", p, "first_ratio") < 0.1;
-    low_grows = low_grows && ratio("LQG1", p, "low_ratio") >= 1.0 && ratio("LQG2", p, "low_ratio") >= 1.0;
-  }
-  for (size_t p : {size_t{0}, size_t{2}}) {
-    lqg2_first = lqg2_first && ratio("LQG2", p, "first_ratio") < 0.2;
-    lqg2_second = lqg2_second && ratio("LQG2", p, "second_ratio") < 0.5;
-  }
-  out["paper_pattern"] = {{"lqg1_first_below_10pct_all_planes", lqg1_first},
-                          {"lqg2_first_below_20pct_amb_planes", lqg2_first},
-                          {"lqg2_second_below_50pct_amb_planes", lqg2_second},
-                          {"low_speed_response_grows", low_grows}};
+  // Each criterion: the ratios it looks at, and met = all below (above) the
+  // bound, or null when a ratio does not exist (PID shows no such resonance).
+  auto criterion = [&](const std::vector<std::pair<const char*, size_t>>& which, const char* field, double bound,
+                       bool below) {
+    json values = json::array();
+    bool met = true, defined = true;
+    for (const auto& [k, p] : which) {
+      const double v = ratio(k, p, field);
+      values.push_back({{"controller", k}, {"plane", campaign::kPlaneNames[p]}, {"ratio", std::isnan(v) ? json() : json(v)}});
+      if (std::isnan(v)) defined = false;
+      else met = met && (below ? v < bound : v >= bound);
+    }
+    return json{{"met", defined ? json(met) : json()}, {"bound", bound}, {"values", values}};
+  };
+  out["paper_pattern"] = {
+      {"lqg1_first_below_10pct_all_planes", criterion({{"LQG1", 0}, {"LQG1", 1}, {"LQG1", 2}}, "first_ratio", 0.1, true)},
+      {"lqg2_first_below_20pct_amb_planes", criterion({{"LQG2", 0}, {"LQG2", 2}}, "first_ratio", 0.2, true)},
+      {"lqg2_second_below_50pct_amb_planes", criterion({{"LQG2", 0}, {"LQG2", 2}}, "second_ratio", 0.5, true)},
+      {"low_speed_response_grows",
+       criterion({{"LQG1", 0}, {"LQG1", 1}, {"LQG1", 2}, {"LQG2", 0}, {"LQG2", 1}, {"LQG2", 2}}, "low_ratio", 1.0, false)}};
   out["controllers"] = controllers;
   out["elapsed_s"] = seconds_since(t0);
   ctx.report(100, 100);
