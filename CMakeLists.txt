@@ -25,6 +25,10 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_path(VALIJSON_INCLUDE_DIR valijson/validator.hpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
+# daemon/ only: Asio/Beast (header-only), SQLite, libsodium.
+find_package(Boost 1.81 REQUIRED)
+find_package(SQLite3 REQUIRED)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 
 # Project-wide warning flags, applied per target via amb_project_target().
 add_library(amb_warnings INTERFACE)
@@ -49,6 +53,10 @@ function(amb_module name dir)
 endfunction()
 
 add_subdirectory(rt)
+option(AMB_BUILD_DAEMON "Build the supervisory daemon ambd" ON)
+if(AMB_BUILD_DAEMON)
+  add_subdirectory(daemon)
+endif()
 if(AMB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -5,7 +5,11 @@ set -euo pipefail
 PKGS=(build-essential cmake pkg-config gfortran
       libeigen3-dev libboost1.81-dev nlohmann-json3-dev libvalijson-dev libsqlite3-dev
       libsundials-dev libslicot-dev liblapack-dev libblas-dev libsodium-dev
-      libgtest-dev libgmock-dev libbenchmark-dev)
+      libgtest-dev libgmock-dev libbenchmark-dev
+      python3 clang libclang-rt-14-dev wrk   # daemon: integration tests, fuzzing, load
+      chromium)                              # dashboard browser tests (with npm playwright-core)
+# Node.js runs the browser tests (node --test); Debian's when the machine has none.
+command -v node >/dev/null 2>&1 || PKGS+=(nodejs npm)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,14 +1,13 @@
 #!/usr/bin/env bash
-# The main job. Until the daemon lands (issue: supervisory daemon), this runs
-# the paper rig through the CLI: free-free modes (Table 1), the default PID's
-# checks, the closed-loop Campbell diagram, and 5 s of the 10 kHz loop with
-# PID + LQG2 at 3000 rpm with a disk unbalance.
+# The main job: ambd with the simulated paper rig, SQLite in ./ambd.sqlite, the
+# dashboard on http://127.0.0.1:8080 (loopback only, so no token is needed;
+# add --auth and create tokens with `ambd token create` for anything else).
+# Extra arguments go to ambd (e.g. --levitate, --port 9090, --io udp --peer-port N).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash .ci/build.sh
+bash .ci/deps.sh
 BUILD=${BUILD_DIR:-build}
-"$BUILD/rt/amb" modes --preset paper-rig --count 4
-"$BUILD/rt/amb" design-pid
-"$BUILD/rt/amb" campbell-cl --speeds 0:12000:61
-"$BUILD/rt/amb" design-lqg --lqg LQG2 --out "$BUILD/lqg2.json"
-"$BUILD/rt/amb" rig --controller "$BUILD/lqg2.json" --seconds 5 --speed-rpm 3000 --unbalance-kgm 1e-5
+cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DAMB_WERROR=ON >/dev/null
+cmake --build "$BUILD" -j "${JOBS:-$(nproc)}" --target ambd amb
+echo "ambd: dashboard and API on http://127.0.0.1:${AMB_PORT:-8080} (Ctrl-C stops it)"
+exec "$BUILD/daemon/ambd" --port "${AMB_PORT:-8080}" --db "${AMB_DB:-ambd.sqlite}" --web web "$@"

@@ -68,8 +68,16 @@ if(Python3_FOUND)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_crash_test.py
             --ambd $<TARGET_FILE:ambd> --loops 20)
   set_tests_properties(daemon.crash_safety PROPERTIES LABELS integration TIMEOUT 300)
+  # The lab script's Table 3 equals the CLI's end-to-end command's (issue: ship it).
+  add_test(NAME examples.lab_script
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/lab_script_test.py
+            --ambd $<TARGET_FILE:ambd> --amb $<TARGET_FILE:amb>)
+  set_tests_properties(examples.lab_script PROPERTIES LABELS integration TIMEOUT 600)
 endif()
-add_test(NAME daemon.fuzz COMMAND ${CMAKE_COMMAND} -E env AMB_MAIN_BUILD=${PROJECT_BINARY_DIR}
-  bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh --ctest)
+# The dashboard in Debian's chromium (playwright-core) against a real ambd.
+add_test(NAME browser.dashboard COMMAND ${CMAKE_COMMAND} -E env AMB_AMBD=$<TARGET_FILE:ambd>
+  bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh)
+set_tests_properties(browser.dashboard PROPERTIES LABELS browser TIMEOUT 900 RUN_SERIAL TRUE)
+add_test(NAME daemon.fuzz COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run.sh --ctest)
 set_tests_properties(daemon.fuzz PROPERTIES LABELS fuzz TIMEOUT 900 SKIP_RETURN_CODE 77)
 endif()  # TARGET ambd

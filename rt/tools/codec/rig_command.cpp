@@ -101,7 +101,7 @@ std::unique_ptr<control::Controller> rt_controller(const ControllerFile& f, std:
   return std::make_unique<control::Controller>(control::make_parallel_controller(id, cfg, ss, lim));
 }
 
-json run_rig(const json& req) {
+json run_rig(const json& req, const std::atomic<bool>* stop) {
   validate_schema("rig_request", req);
   const double seconds = req.value("seconds", 1.0);
   const bool realtime = req.value("mode", std::string("virtual")) == "realtime";
@@ -199,14 +199,14 @@ json run_rig(const json& req) {
     loop::RtPolicyRequest pr;
     pr.cpu = req.value("cpu", -1);
     pr.priority = req.value("priority", 80);
-    const auto run = loop::run_realtime(rig, lc.period_ns, n_ticks, pr, stats);
+    const auto run = loop::run_realtime(rig, lc.period_ns, n_ticks, pr, stats, stop);
     summary = run.summary;
     policy = {{"policy", run.policy.policy}, {"priority", run.policy.priority}, {"cpu", run.policy.cpu},
               {"memory_locked", run.policy.memory_locked}, {"summary", run.policy.summary()},
               {"sched_error", run.policy.sched_error}, {"mlock_error", run.policy.mlock_error}};
   } else {
     loop::VirtualClock clock;
-    summary = loop::run_loop(clock, rig, lc.period_ns, n_ticks, stats);
+    summary = loop::run_loop(clock, rig, lc.period_ns, n_ticks, stats, stop);
     policy = {{"policy", "virtual clock (as fast as possible)"}};
   }
   done.store(true, std::memory_order_release);
@@ -215,6 +215,7 @@ json run_rig(const json& req) {
   const auto st = rig.status();
   json out;
   out["mode"] = realtime ? "realtime" : "virtual";
+  out["stopped"] = stop != nullptr && stop->load() && summary.ticks_scheduled < n_ticks;
   out["seconds"] = seconds;
   out["ticks_executed"] = summary.ticks_executed;
   out["ticks_scheduled"] = summary.ticks_scheduled;

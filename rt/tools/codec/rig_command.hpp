@@ -8,6 +8,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <atomic>
 #include <memory>
 
 #include "rt/control/controller.hpp"
@@ -31,7 +32,9 @@ std::unique_ptr<control::Controller> rt_controller(const ControllerFile& file, s
 io::SimBackendConfig paper_rig_sim_config(const model::RotorDescription& rotor, double noise_rms_m = 0.0,
                                           std::uint64_t seed = 1);
 
-/// Run request: schema/rig_request.schema.json.
-nlohmann::json run_rig(const nlohmann::json& request);
+/// Run request: schema/rig_request.schema.json. `stop` (optional) ends the
+/// run early at a tick boundary (the daemon's abort); the result then says
+/// "stopped": true.
+nlohmann::json run_rig(const nlohmann::json& request, const std::atomic<bool>* stop = nullptr);
 
 }  // namespace amb::codec

@@ -45,7 +45,8 @@ std::vector<RunKind> make_kinds() {
                [](const json& req, const RunContext& ctx) {
                  ctx.check_abort();
                  ctx.report(0, 1);
-                 json out = run_rig(req);
+                 json out = run_rig(req, ctx.abort);
+                 ctx.check_abort();
                  ctx.report(1, 1);
                  return out;
                }});

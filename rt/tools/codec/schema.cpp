@@ -24,6 +24,9 @@ nlohmann::json parse_json(std::string_view text) {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw ConfigError("", "invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // e.g. out_of_range for a number like 1e999: still the client's input.
+    throw ConfigError("", std::string("invalid JSON: ") + e.what());
   }
 }
 

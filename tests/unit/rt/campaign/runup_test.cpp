@@ -85,7 +85,7 @@ TEST(StepTest, PidPlateauMatchesTheBearingStiffnessAndSettles) {
   const auto r = run_step_test(pid_rig(), c);
   const auto lin = model::amb_gains(model::paper_rig().ambs.front());
   const double k = design::rotor::paper_rig_pid().front().kp * lin.ki_n_a - lin.kx_n_m;
-  const auto& pid = design::rotor::paper_rig_pid().front();
+  const auto pid = design::rotor::paper_rig_pid().front();  // a copy: the vector is a temporary
   const double expected = 20.0 / k * std::exp(-(pid.ki / pid.kp) * 0.0275);
   EXPECT_NEAR(r.plateau_m, expected, 0.15 * expected);
   EXPECT_GT(std::abs(r.peak_m), std::abs(r.plateau_m));

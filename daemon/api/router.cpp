@@ -1,0 +1,549 @@
+#include "daemon/api/router.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "daemon/api/csv.hpp"
+#include "rt/core/error.hpp"
+#include "rt/tools/codec/design_commands.hpp"
+#include "rt/tools/codec/model_commands.hpp"
+#include "rt/tools/codec/model_json.hpp"
+#include "rt/tools/codec/schema.hpp"
+
+namespace amb::daemon {
+
+const std::map<std::string, std::string_view>& embedded_openapi();
+
+using nlohmann::json;
+
+const char* to_string(Role r) {
+  switch (r) {
+    case Role::kViewer: return "viewer";
+    case Role::kOperator: return "operator";
+    default: return "none";
+  }
+}
+
+bool match_pattern(const std::string& pattern, const std::string& path, PathParams& params) {
+  auto split = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::size_t i = 0;
+    while (i < s.size()) {
+      auto j = s.find('/', i + 1);
+      if (j == std::string::npos) j = s.size();
+      out.push_back(s.substr(i, j - i));
+      i = j;
+    }
+    return out;
+  };
+  const auto a = split(pattern), b = split(path);
+  if (a.size() != b.size()) return false;
+  PathParams p;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i].size() > 2 && a[i][1] == '{') {
+      const std::string name = a[i].substr(2, a[i].size() - 3);
+      const std::string v = b[i].substr(1);
+      if (v.empty()) return false;
+      p[name] = v;
+    } else if (a[i] != b[i]) {
+      return false;
+    }
+  }
+  params = std::move(p);
+  return true;
+}
+
+namespace {
+
+constexpr double kRpmLimit = 10000.0;
+
+json parse_body(const Request& req) {
+  if (req.body.empty()) throw ApiError(400, "Empty body", "a JSON body is required");
+  try {
+    return parse_request_json(req.body);
+  } catch (const ConfigError& e) {
+    throw ApiError(400, "Malformed JSON", e.detail());
+  }
+}
+
+std::int64_t id_param(const PathParams& p, const char* name = "id") {
+  const std::string& v = p.at(name);
+  if (v.empty() || v.size() > 18 || v.find_first_not_of("0123456789") != std::string::npos)
+    throw ApiError(404, "Not found", std::string("'") + v + "' is not an id");
+  return std::stoll(v);
+}
+
+double number_query(const Request& r, const std::string& k, double def, double lo, double hi) {
+  auto it = r.query.find(k);
+  if (it == r.query.end() || it->second.empty()) return def;
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(it->second, &used);
+    if (used != it->second.size() || !(v >= lo && v <= hi)) throw std::out_of_range(k);
+    return v;
+  } catch (const std::exception&) {
+    std::ostringstream os;
+    os << "query parameter " << k << " must be a number in [" << lo << ", " << hi << "]";
+    throw ApiError(400, "Bad query parameter", os.str(), "", {{"parameter", k}});
+  }
+}
+
+int limit_query(const Request& r) { return static_cast<int>(number_query(r, "limit", 50, 1, 500)); }
+
+std::optional<std::int64_t> cursor_query(const Request& r) {
+  auto it = r.query.find("cursor");
+  if (it == r.query.end() || it->second.empty()) return std::nullopt;
+  if (it->second.size() > 18 || it->second.find_first_not_of("0123456789") != std::string::npos)
+    throw ApiError(400, "Bad cursor", "cursor is not one this server handed out", "", {{"parameter", "cursor"}});
+  return std::stoll(it->second);
+}
+
+json page_json(const Page& p) {
+  return {{"items", p.items}, {"next_cursor", p.next_cursor ? json(std::to_string(*p.next_cursor)) : json(nullptr)}};
+}
+
+Response created(const json& body, const std::string& location) {
+  Response r = json_response(201, body);
+  r.headers.emplace_back("Location", location);
+  return r;
+}
+
+json get_model_or_404(Services& s, std::int64_t id) {
+  auto m = s.store.model(id);
+  if (!m) throw ApiError(404, "Not found", "no model " + std::to_string(id));
+  return *m;
+}
+
+json get_controller_or_404(Services& s, std::int64_t id) {
+  auto c = s.store.controller(id);
+  if (!c) throw ApiError(404, "Not found", "no controller " + std::to_string(id));
+  return *c;
+}
+
+json get_run_or_404(Services& s, std::int64_t id) {
+  auto r = s.store.run(id);
+  if (!r) throw ApiError(404, "Not found", "no run " + std::to_string(id));
+  return *r;
+}
+
+void refuse_if_rig_owned(Services& s) {
+  if (auto id = s.runs.rig_run())
+    throw ApiError(409, "Rig busy", "rig-time run " + std::to_string(*id) + " owns the rig", "", {{"run_id", *id}});
+}
+
+// ---- handlers --------------------------------------------------------------
+
+Response health(const Request&, Services& s, const PathParams&) {
+  return json_response(200, {{"status", "ok"},
+                             {"version", s.options.version},
+                             {"rig", {{"lifecycle", s.rig.lifecycle()}}},
+                             {"database", s.store.db().is_open() ? "ok" : "closed"}});
+}
+
+Response openapi(const Request&, Services&, const PathParams&) {
+  Response r;
+  r.body = std::string(embedded_openapi().at("openapi.json"));
+  return r;
+}
+
+Response rig_state(const Request&, Services& s, const PathParams&) { return json_response(200, s.rig.state()); }
+
+Response rig_command(const Request& req, Services& s, const PathParams&) {
+  const json body = parse_body(req);
+  codec::validate_schema("api_rig_command", body);
+  refuse_if_rig_owned(s);
+  const std::string c = body.at("command").get<std::string>();
+  if (c == "levitate") s.rig.levitate(true);
+  else if (c == "stop") s.rig.levitate(false);
+  else if (c == "speed") s.rig.set_speed_rpm(body.at("speed_rpm").get<double>());
+  else s.rig.clear_fault();
+  // The loop takes the command at its next tick (100 us); let the answer show it.
+  std::this_thread::sleep_for(std::chrono::milliseconds(3));
+  return json_response(200, s.rig.state());
+}
+
+Response list_models(const Request& req, Services& s, const PathParams&) {
+  return json_response(200, page_json(s.store.models(cursor_query(req), limit_query(req))));
+}
+
+Response create_model(const Request& req, Services& s, const PathParams&) {
+  const json body = parse_body(req);
+  codec::validate_schema("api_model_create", body);
+  json rotor;
+  if (body.contains("preset")) {
+    rotor = codec::run_model_command("preset", {{"preset", body.at("preset")}});
+  } else {
+    rotor = codec::to_json(codec::rotor_from_json(body.at("rotor"), "/rotor"));
+  }
+  const json m = s.store.insert_model(body.at("name").get<std::string>(), rotor);
+  return created(m, "/api/v1/models/" + std::to_string(m.at("id").get<std::int64_t>()));
+}
+
+Response get_model(const Request&, Services& s, const PathParams& p) {
+  return json_response(200, get_model_or_404(s, id_param(p)));
+}
+
+Response model_modes(const Request& req, Services& s, const PathParams& p) {
+  const json m = get_model_or_404(s, id_param(p));
+  json r = {{"rotor", m.at("rotor")}};
+  r["speed_rpm"] = number_query(req, "speed_rpm", 0, 0, 100000);
+  if (req.has_query("count")) r["count"] = static_cast<int>(number_query(req, "count", 8, 1, 200));
+  return json_response(200, codec::run_model_command("modes", r));
+}
+
+Response model_campbell(const Request& req, Services& s, const PathParams& p) {
+  const json m = get_model_or_404(s, id_param(p));
+  const double max_rpm = number_query(req, "max_rpm", 12000, 1, 100000);
+  const int points = static_cast<int>(number_query(req, "points", 61, 2, 2000));
+  json r = {{"rotor", m.at("rotor")}, {"speed_range", {{"from_rpm", 0}, {"to_rpm", max_rpm}, {"count", points}}}};
+  return json_response(200, codec::run_design_command("campbell-cl", r));
+}
+
+Response list_controllers(const Request& req, Services& s, const PathParams&) {
+  return json_response(200, page_json(s.store.controllers(cursor_query(req), limit_query(req))));
+}
+
+Response create_controller(const Request& req, Services& s, const PathParams&) {
+  const json body = parse_body(req);
+  const codec::ControllerFile f = codec::controller_from_json(body);
+  const json c = s.store.insert_controller(f.name.empty() ? "uploaded " + f.kind : f.name, f.kind, body, std::nullopt);
+  return created(c, "/api/v1/controllers/" + std::to_string(c.at("id").get<std::int64_t>()));
+}
+
+Response get_controller(const Request&, Services& s, const PathParams& p) {
+  return json_response(200, get_controller_or_404(s, id_param(p)));
+}
+
+Response activate_controller(const Request&, Services& s, const PathParams& p) {
+  const std::int64_t id = id_param(p);
+  const json c = get_controller_or_404(s, id);
+  refuse_if_rig_owned(s);
+  const codec::ControllerFile file = codec::controller_from_json(c.at("file"), "/file");
+  // The stability check on the rig's plant, every time: the stored file's
+  // own checks may be for another plant, or absent for an upload.
+  const json check = codec::run_design_command("check", {{"controller", c.at("file")}, {"preset", "paper-rig"}});
+  json zones = json::array();
+  bool zone_d = check.value("iso14839_zone", "A") == "D";
+  for (const auto& z : check.value("sensitivity", json::array())) zones.push_back(z);
+  const bool stable = check.value("stable", false);
+  if (!stable || zone_d) {
+    json checks = {{"stable", stable},
+                   {"max_pole_modulus", check.at("max_pole_modulus")},
+                   {"poles", check.value("unstable_poles", json::array())},
+                   {"iso14839_zone", check.value("iso14839_zone", "")},
+                   {"zones", zones}};
+    const std::string reason = !stable ? "unstable" : "iso14839_zone_D";
+    throw ApiError(409, "Controller refused",
+                   !stable ? "the closed loop with this controller is unstable (max pole modulus " +
+                                 std::to_string(check.at("max_pole_modulus").get<double>()) + ")"
+                           : "the sensitivity peak is in ISO 14839-3 zone D",
+                   "", {{"reason", reason}, {"checks", checks}});
+  }
+  if (!s.rig.activate(file, static_cast<std::uint32_t>(id), c.at("name").get<std::string>())) {
+    throw ApiError(409, "Controller not taken",
+                   "the loop did not take the controller (lifecycle " + s.rig.lifecycle() +
+                       "); it stays offered and takes over once the fault is cleared",
+                   "", {{"reason", "loop_not_accepting"}});
+  }
+  json st = s.rig.state();
+  st["activation_check"] = {{"max_pole_modulus", check.at("max_pole_modulus")},
+                            {"iso14839_zone", check.value("iso14839_zone", "")}};
+  return json_response(200, st);
+}
+
+Response list_runs(const Request& req, Services& s, const PathParams&) {
+  std::string state;
+  if (auto it = req.query.find("state"); it != req.query.end()) state = it->second;
+  return json_response(200, page_json(s.store.runs(cursor_query(req), limit_query(req), state)));
+}
+
+Response start_run(const Request& req, Services& s, const PathParams&) {
+  const json body = parse_body(req);
+  const json run = s.runs.start(body);
+  Response r = json_response(202, run);
+  r.headers.emplace_back("Location", "/api/v1/runs/" + std::to_string(run.at("id").get<std::int64_t>()));
+  return r;
+}
+
+Response get_run(const Request&, Services& s, const PathParams& p) {
+  return json_response(200, get_run_or_404(s, id_param(p)));
+}
+
+Response abort_run(const Request&, Services& s, const PathParams& p) {
+  return json_response(202, s.runs.abort(id_param(p)));
+}
+
+Response run_result(const Request& req, Services& s, const PathParams& p) {
+  const std::int64_t id = id_param(p);
+  const json run = get_run_or_404(s, id);
+  const std::string format = req.query.count("format") ? req.query.at("format") : "json";
+  if (format != "json" && format != "csv")
+    throw ApiError(400, "Bad query parameter", "format is json or csv", "", {{"parameter", "format"}});
+  auto text = s.store.run_result(id);
+  if (format == "csv" && s.store.point_count(id) > 0 && (text || run.at("state") != "completed")) {
+    // The main table of a point-emitting run is its rows.
+    std::vector<json> rows;
+    std::optional<std::int64_t> cursor;
+    for (;;) {
+      auto page = s.store.points(id, cursor, 500);
+      for (auto& it : page.items) rows.push_back(std::move(it["row"]));
+      if (!page.next_cursor) break;
+      cursor = page.next_cursor;
+    }
+    Response r;
+    r.content_type = "text/csv";
+    r.body = rows_to_csv(rows);
+    return r;
+  }
+  if (!text)
+    throw ApiError(409, "No result", "run " + std::to_string(id) + " is " + run.at("state").get<std::string>() +
+                                         " and has no result", "", {{"state", run.at("state")}});
+  Response r;
+  if (format == "csv") {
+    r.content_type = "text/csv";
+    r.body = result_to_csv(json::parse(*text));
+  } else {
+    r.body = *text;
+  }
+  return r;
+}
+
+Response run_points(const Request& req, Services& s, const PathParams& p) {
+  const std::int64_t id = id_param(p);
+  get_run_or_404(s, id);
+  return json_response(200, page_json(s.store.points(id, cursor_query(req), limit_query(req))));
+}
+
+Response run_samples(const Request& req, Services& s, const PathParams& p) {
+  const std::int64_t id = id_param(p);
+  const json run = get_run_or_404(s, id);
+  const std::string format = req.query.count("format") ? req.query.at("format") : "csv";
+  if (format != "csv" && format != "binary")
+    throw ApiError(400, "Bad query parameter", "format is csv or binary", "", {{"parameter", "format"}});
+  const auto chunks = s.store.sample_chunks(id);
+  if (chunks.empty()) throw ApiError(404, "No samples", "run " + std::to_string(id) + " kept no samples");
+  json channels = json::array({"t_s", "speed_rpm", "amb1_x_um", "amb1_y_um", "disk_x_um", "disk_y_um", "amb2_x_um",
+                               "amb2_y_um", "i_ax_A", "i_ay_A", "i_bx_A", "i_by_A"});
+  const int nc = chunks.front().channels;
+  std::size_t total = 0;
+  for (const auto& c : chunks) total += static_cast<std::size_t>(c.samples);
+  Response r;
+  const double t0 = chunks.front().t0_s;
+  if (format == "binary") {
+    r.content_type = "application/octet-stream";
+    r.body.reserve(total * static_cast<std::size_t>(nc) * sizeof(float));
+    for (const auto& c : chunks) {
+      for (int i = 0; i < c.samples; ++i) {
+        for (int k = 0; k < nc; ++k) {
+          float v = c.data[static_cast<std::size_t>(i * nc + k)];
+          if (k == 0) v = static_cast<float>(c.t0_s - t0 + v);
+          r.body.append(reinterpret_cast<const char*>(&v), sizeof v);
+        }
+      }
+    }
+    std::string names;
+    for (const auto& ch : channels) names += (names.empty() ? "" : ",") + ch.get<std::string>();
+    r.headers.emplace_back("X-Amb-Channels", names);
+    r.headers.emplace_back("X-Amb-Samples", std::to_string(total));
+    r.headers.emplace_back("X-Amb-T0-S", json(t0).dump());
+    return r;
+  }
+  r.content_type = "text/csv";
+  std::string out;
+  for (std::size_t k = 0; k < channels.size(); ++k) out += (k ? "," : "") + channels[k].get<std::string>();
+  out += "\n";
+  char buf[64];
+  for (const auto& c : chunks) {
+    for (int i = 0; i < c.samples; ++i) {
+      for (int k = 0; k < nc; ++k) {
+        const double v = c.data[static_cast<std::size_t>(i * nc + k)];
+        std::snprintf(buf, sizeof buf, k == 0 ? "%.6f" : ",%.7g", k == 0 ? c.t0_s + v : v);
+        out += buf;
+      }
+      out += "\n";
+    }
+  }
+  r.body = std::move(out);
+  return r;
+}
+
+Response stream_without_upgrade(const Request&, Services&, const PathParams&) {
+  Response r = problem_response(426, "Upgrade required", "/api/v1/stream is a WebSocket endpoint");
+  r.headers.emplace_back("Upgrade", "websocket");
+  return r;
+}
+
+Response whoami(const Request& req, Services& s, const PathParams&) {
+  Response err;
+  auto role = Router::authenticate(req, s, err);
+  return json_response(200, {{"role", to_string(role.value_or(Role::kNone))}, {"auth", s.options.auth_required}});
+}
+
+// ---- static files ------------------------------------------------------------
+
+std::string mime_type(const std::string& ext) {
+  static const std::map<std::string, std::string> m = {
+      {".html", "text/html; charset=utf-8"}, {".js", "text/javascript; charset=utf-8"},
+      {".mjs", "text/javascript; charset=utf-8"}, {".css", "text/css; charset=utf-8"},
+      {".json", "application/json"}, {".svg", "image/svg+xml"}, {".png", "image/png"},
+      {".ico", "image/x-icon"}, {".txt", "text/plain; charset=utf-8"}, {".md", "text/markdown; charset=utf-8"},
+      {".map", "application/json"}, {".woff2", "font/woff2"}};
+  auto it = m.find(ext);
+  return it == m.end() ? "application/octet-stream" : it->second;
+}
+
+Response static_file(const Request& req, Services& s) {
+  namespace fs = std::filesystem;
+  if (req.method != "GET" && req.method != "HEAD")
+    return problem_response(405, "Method not allowed", "static files are GET only");
+  if (s.options.web_dir.empty()) return problem_response(404, "Not found", "no web directory is served");
+  std::string rel = req.path == "/" ? "/index.html" : req.path;
+  if (rel.find("..") != std::string::npos || rel.find('\0') != std::string::npos)
+    return problem_response(404, "Not found", "no such file");
+  std::error_code ec;
+  const fs::path root = fs::weakly_canonical(fs::path(s.options.web_dir), ec);
+  fs::path file = fs::weakly_canonical(root / rel.substr(1), ec);
+  if (ec || file.string().compare(0, root.string().size(), root.string()) != 0)
+    return problem_response(404, "Not found", "no such file");
+  if (fs::is_directory(file, ec)) file /= "index.html";
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return problem_response(404, "Not found", "no such file: " + rel);
+  std::ostringstream os;
+  os << in.rdbuf();
+  Response r;
+  r.content_type = mime_type(file.extension().string());
+  r.body = os.str();
+  return r;
+}
+
+}  // namespace
+
+Router::Router() {
+  const Role V = Role::kViewer, O = Role::kOperator, N = Role::kNone;
+  routes_ = {
+      {"GET", "/api/v1/health", N, health},
+      {"GET", "/api/v1/openapi.json", N, openapi},
+      {"GET", "/api/v1/whoami", V, whoami},
+      {"GET", "/api/v1/rig", V, rig_state},
+      {"POST", "/api/v1/rig/commands", O, rig_command},
+      {"GET", "/api/v1/models", V, list_models},
+      {"POST", "/api/v1/models", O, create_model},
+      {"GET", "/api/v1/models/{id}", V, get_model},
+      {"GET", "/api/v1/models/{id}/modes", V, model_modes},
+      {"GET", "/api/v1/models/{id}/campbell", V, model_campbell},
+      {"GET", "/api/v1/controllers", V, list_controllers},
+      {"POST", "/api/v1/controllers", O, create_controller},
+      {"GET", "/api/v1/controllers/{id}", V, get_controller},
+      {"POST", "/api/v1/controllers/{id}/activate", O, activate_controller},
+      {"GET", "/api/v1/runs", V, list_runs},
+      {"POST", "/api/v1/runs", O, start_run},
+      {"GET", "/api/v1/runs/{id}", V, get_run},
+      {"POST", "/api/v1/runs/{id}/abort", O, abort_run},
+      {"GET", "/api/v1/runs/{id}/result", V, run_result},
+      {"GET", "/api/v1/runs/{id}/points", V, run_points},
+      {"GET", "/api/v1/runs/{id}/samples", V, run_samples},
+      {"GET", "/api/v1/stream", V, stream_without_upgrade},
+  };
+}
+
+std::optional<Role> Router::authenticate(const Request& req, Services& s, Response& error) {
+  if (!s.options.auth_required) return Role::kOperator;
+  std::string token;
+  const std::string h = req.header("authorization");
+  if (h.size() > 7 && (h.compare(0, 7, "Bearer ") == 0 || h.compare(0, 7, "bearer ") == 0)) token = h.substr(7);
+  else if (auto it = req.query.find("access_token"); it != req.query.end()) token = it->second;
+  if (token.empty()) {
+    error = problem_response(401, "Unauthorized", "a bearer token is required (Authorization: Bearer TOKEN)");
+    error.headers.emplace_back("WWW-Authenticate", "Bearer");
+    return std::nullopt;
+  }
+  const auto role = s.store.token_role(hash_hex(token));
+  if (!role) {
+    error = problem_response(401, "Unauthorized", "unknown token");
+    error.headers.emplace_back("WWW-Authenticate", "Bearer error=\"invalid_token\"");
+    return std::nullopt;
+  }
+  return *role == "operator" ? Role::kOperator : Role::kViewer;
+}
+
+Response Router::handle(const Request& req, Services& s) const {
+  try {
+    return dispatch(req, s);
+  } catch (const ApiError& e) {
+    return problem_response(e.status(), e.title(), e.what(), e.pointer(), e.extra());
+  } catch (const ConfigError& e) {
+    return problem_response(422, "Invalid request", e.detail(), e.field());
+  } catch (const NumericError& e) {
+    return problem_response(422, "Numerical failure", e.what());
+  } catch (const StorageError& e) {
+    return problem_response(503, "Storage unavailable", e.what());
+  } catch (const std::exception& e) {
+    return problem_response(500, "Internal error", e.what());
+  }
+}
+
+Response Router::dispatch(const Request& req, Services& s) const {
+  if (req.path.compare(0, 5, "/api/") != 0) return static_file(req, s);
+  const Route* route = nullptr;
+  PathParams params;
+  std::string allow;
+  for (const auto& r : routes_) {
+    PathParams p;
+    if (!match_pattern(r.pattern, req.path, p)) continue;
+    if (r.method == req.method || (req.method == "HEAD" && r.method == "GET")) {
+      route = &r;
+      params = std::move(p);
+      break;
+    }
+    allow += (allow.empty() ? "" : ", ") + r.method;
+  }
+  if (route == nullptr) {
+    if (!allow.empty()) {
+      Response r = problem_response(405, "Method not allowed", req.method + " " + req.path + "; allowed: " + allow);
+      r.headers.emplace_back("Allow", allow);
+      return r;
+    }
+    return problem_response(404, "Not found", "no route " + req.path);
+  }
+  if (route->role != Role::kNone) {
+    Response err;
+    auto role = authenticate(req, s, err);
+    if (!role) return err;
+    if (static_cast<int>(*role) < static_cast<int>(route->role))
+      return problem_response(403, "Forbidden", "this needs the operator role; the token is " +
+                                                    std::string(to_string(*role)));
+  }
+  if (req.body.size() > s.options.body_limit)
+    return problem_response(413, "Payload too large",
+                            "the body limit is " + std::to_string(s.options.body_limit) + " bytes");
+  if (req.method == "POST" && !req.body.empty()) {
+    const std::string ct = req.header("content-type");
+    if (!ct.empty() && ct.find("application/json") == std::string::npos && ct.find("+json") == std::string::npos)
+      return problem_response(415, "Unsupported media type", "bodies are application/json, not " + ct);
+  }
+  const std::string key = req.method == "POST" ? req.header("idempotency-key") : std::string();
+  if (!key.empty()) {
+    if (key.size() > 200) return problem_response(400, "Bad Idempotency-Key", "at most 200 characters");
+    const std::string body_hash = hash_hex(req.method + " " + req.path + "\n" + req.body);
+    if (auto prev = s.store.idempotent(key)) {
+      if (prev->body_hash != body_hash)
+        return problem_response(422, "Idempotency-Key reused",
+                                "this Idempotency-Key was used with another request body or path");
+      Response r;
+      r.status = prev->status;
+      r.body = prev->body;
+      if (!prev->location.empty()) r.headers.emplace_back("Location", prev->location);
+      r.headers.emplace_back("Idempotent-Replayed", "true");
+      return r;
+    }
+    Response r = route->handler(req, s, params);
+    if (r.status >= 200 && r.status < 300) s.store.store_idempotent(key, {body_hash, r.status, r.header("Location"), r.body});
+    return r;
+  }
+  return route->handler(req, s, params);
+}
+
+}  // namespace amb::daemon

@@ -1,0 +1,222 @@
+#include "daemon/rig/live_rig.hpp"
+
+#include "rt/model/fem.hpp"
+#include "rt/tools/codec/campaign_commands.hpp"
+#include "rt/tools/codec/schema.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <vector>
+
+#include "rt/core/error.hpp"
+#include "rt/design/rotor/rotor_plant.hpp"
+#include "rt/io/sim_backend.hpp"
+#include "rt/io/udp_backend.hpp"
+#include "rt/model/fem.hpp"
+#include "rt/tools/codec/campaign_commands.hpp"
+#include "rt/tools/codec/model_commands.hpp"
+#include "rt/tools/codec/rig_command.hpp"
+#include "rt/tools/codec/schema.hpp"
+
+namespace amb::daemon {
+
+using nlohmann::json;
+
+namespace {
+constexpr double kRpmPerRadS = 60.0 / (2.0 * 3.14159265358979323846);
+
+json histogram_json(const loop::LatencyHistogram& h) {
+  return {{"p50", h.percentile(0.5)}, {"p99", h.percentile(0.99)}, {"max", h.max()}};
+}
+
+json policy_json(const loop::RtPolicyReport& p) {
+  return {{"policy", p.policy},           {"priority", p.priority},     {"cpu", p.cpu},
+          {"memory_locked", p.memory_locked}, {"summary", p.summary()}, {"sched_error", p.sched_error},
+          {"mlock_error", p.mlock_error}};
+}
+}  // namespace
+
+LiveRig::LiveRig(LiveRigOptions options, StreamHub& hub) : options_(std::move(options)), hub_(hub) {
+  const auto l = design::rotor::paper_rig_loop();
+  if (options_.io == "udp") {
+    if (options_.peer_port <= 0 || options_.peer_port > 65535) throw ConfigError("/peer_port", "required with io = udp");
+    io::UdpBackendConfig uc;
+    uc.peer_address = options_.peer_address;
+    uc.peer_port = static_cast<std::uint16_t>(options_.peer_port);
+    uc.period_ns = static_cast<std::int64_t>(std::llround(l.ts_s * 1e9));
+    backend_ = std::make_unique<io::UdpBackend>(uc);
+  } else if (options_.io == "sim") {
+    const model::RotorDescription rotor = codec::request_rotor(json{{"preset", "paper-rig"}});
+    codec::validate_schema("frf_request", json{{"rig", options_.sim_rig}}, "/sim_rig");
+    io::SimBackendConfig sc = codec::request_sim_rig(json{{"preset", "paper-rig"}, {"rig", options_.sim_rig}}).backend;
+    if (options_.unbalance_kg_m > 0) {
+      const auto m = model::assemble(rotor);
+      sc.plant.unbalance.push_back({m.disk_nodes.front(), options_.unbalance_kg_m, 0.0});
+    }
+    backend_ = std::make_unique<io::SimBackend>(sc);
+  } else {
+    throw ConfigError("/io", "sim or udp");
+  }
+}
+
+LiveRig::~LiveRig() { stop(); }
+
+void LiveRig::start(const codec::ControllerFile& safe_file, std::uint32_t safe_id, const std::string& safe_name) {
+  codec::ControllerFile safe = safe_file;
+  safe.kind = "pid";
+  safe.state_space.reset();
+  loop::LoopConfig lc;
+  lc.period_ns = static_cast<std::int64_t>(std::llround(design::rotor::paper_rig_loop().ts_s * 1e9));
+  lc.watchdog_overruns = options_.watchdog_overruns;
+  rig_.configure(lc, *backend_, codec::rt_controller(safe, safe_id));
+  {
+    std::lock_guard lock(mutex_);
+    names_[safe_id] = safe_name;
+    cmd_.levitate = options_.levitate_at_start;
+    rig_.command(cmd_);
+  }
+  started_ = true;
+  loop_thread_ = std::thread([this, period = lc.period_ns] {
+    const auto report = loop::apply_rt_policy(options_.policy);
+    {
+      std::lock_guard lock(mutex_);
+      policy_ = report;
+      policy_ready_ = true;
+    }
+    loop::MonotonicClock clock;
+    loop::run_loop(clock, rig_, period, INT64_MAX / 4, stats_, &stop_);
+  });
+  consumer_thread_ = std::thread([this] { consume(); });
+}
+
+void LiveRig::stop() {
+  if (!started_.exchange(false)) return;
+  stop_ = true;
+  if (loop_thread_.joinable()) loop_thread_.join();
+  if (consumer_thread_.joinable()) consumer_thread_.join();
+  rig_.collect_retired();
+}
+
+void LiveRig::consume() {
+  std::vector<loop::TelemetryFrame> buf(2048);
+  auto last_state = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  while (!stop_.load(std::memory_order_relaxed)) {
+    std::size_t total = 0;
+    while (std::size_t n = rig_.telemetry().pop_bulk(buf.data(), buf.size())) {
+      hub_.publish_frames(buf.data(), n);
+      speed_rad_s_.store(buf[n - 1].speed_rad_s, std::memory_order_relaxed);
+      total += n;
+      if (total > 100000) break;  // let the state check below run under a flood
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_state > std::chrono::milliseconds(50)) {
+      last_state = now;
+      {
+        std::lock_guard lock(mutex_);
+        rig_.collect_retired();
+      }
+      publish_state_if_changed(false);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+void LiveRig::publish_state_if_changed(bool force) {
+  json s = state();
+  // What changes on its own every tick (counters, speed) does not make an event.
+  json key = {s["lifecycle"], s["fault"], s["active_controller"], s["speed_command_rpm"], s.value("run_id", json())};
+  if (!force && key == last_published_) return;
+  last_published_ = key;
+  hub_.publish_event({{"type", "rig_state"}, {"state", std::move(s)}});
+}
+
+void LiveRig::levitate(bool on) {
+  std::lock_guard lock(mutex_);
+  cmd_.levitate = on;
+  if (!on) cmd_.speed_command_rad_s = 0.0;
+  rig_.command(cmd_);
+}
+
+void LiveRig::set_speed_rpm(double rpm) {
+  std::lock_guard lock(mutex_);
+  cmd_.speed_command_rad_s = rpm / kRpmPerRadS;
+  rig_.command(cmd_);
+}
+
+void LiveRig::clear_fault() {
+  std::lock_guard lock(mutex_);
+  ++cmd_.clear_fault_request;
+  rig_.command(cmd_);
+}
+
+bool LiveRig::activate(const codec::ControllerFile& file, std::uint32_t id, const std::string& name, int wait_ms) {
+  {
+    std::lock_guard lock(mutex_);
+    auto c = codec::rt_controller(file, id);
+    rig_.validate_controller(*c);
+    names_[id] = name;
+    rig_.offer_controller(std::move(c));
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(wait_ms);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (rig_.status().active_controller_id == id) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return rig_.status().active_controller_id == id;
+}
+
+std::string LiveRig::lifecycle() const { return loop::to_string(rig_.status().lifecycle); }
+
+json LiveRig::policy() const {
+  std::lock_guard lock(mutex_);
+  return policy_ready_ ? policy_json(policy_) : json{{"policy", "pending"}};
+}
+
+void LiveRig::set_owner(std::optional<std::int64_t> run_id) {
+  {
+    std::lock_guard lock(mutex_);
+    owner_ = run_id;
+  }
+}
+
+std::optional<std::int64_t> LiveRig::owner() const {
+  std::lock_guard lock(mutex_);
+  return owner_;
+}
+
+json LiveRig::state() const {
+  const auto st = rig_.status();
+  json faults = json::array();
+  for (int c = 1; c <= static_cast<int>(loop::FaultCause::kLiftoffTimeout); ++c) {
+    const auto cause = static_cast<loop::FaultCause>(c);
+    if (st.fault_bits & loop::fault_bit(cause)) faults.push_back(loop::to_string(cause));
+  }
+  json s;
+  s["lifecycle"] = loop::to_string(st.lifecycle);
+  s["fault"] = loop::to_string(st.fault_cause);
+  s["faults"] = faults;
+  s["speed_rpm"] = speed_rad_s_.load(std::memory_order_relaxed) * kRpmPerRadS;
+  s["backend"] = options_.io;
+  s["telemetry_dropped"] = st.telemetry_dropped;
+  s["swaps"] = st.swaps;
+  s["trips"] = st.trips;
+  {
+    std::lock_guard lock(mutex_);
+    s["speed_command_rpm"] = cmd_.speed_command_rad_s * kRpmPerRadS;
+    s["levitate_command"] = cmd_.levitate;
+    auto it = names_.find(st.active_controller_id);
+    s["active_controller"] = {{"id", st.active_controller_id},
+                              {"name", it == names_.end() ? std::string() : it->second}};
+    if (owner_) s["run_id"] = *owner_;
+    s["rt"] = {{"ticks", stats_.ticks.load()},
+               {"overruns", stats_.overruns.load()},
+               {"missed_periods", stats_.missed_periods.load()},
+               {"max_consecutive_overruns", stats_.max_consecutive_overruns.load()},
+               {"wake_latency_ns", histogram_json(stats_.wake_latency_ns)},
+               {"compute_ns", histogram_json(stats_.compute_ns)},
+               {"policy", policy_ready_ ? policy_json(policy_) : json{{"policy", "pending"}}}};
+  }
+  return s;
+}
+
+}  // namespace amb::daemon

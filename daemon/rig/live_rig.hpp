@@ -1,0 +1,106 @@
+// The live rig: the 10 kHz loop the daemon supervises, always running.
+//
+// Wiring is that of `amb rig` (rt/tools/codec/rig_command.cpp): a RigLoop on
+// a SimBackend playing the paper rig (speed follows the loop's speed
+// command) or on the UdpBackend, the paper PID as the safe controller, swaps
+// offered through the loop's mailbox, and a consumer thread draining the
+// telemetry ring. Differences, because the daemon runs for days rather than
+// seconds: the loop thread runs run_loop() until stop (not a fixed tick
+// count) and publishes the RT policy it obtained as soon as it has it; the
+// consumer feeds the StreamHub (decimated telemetry, rig_state events on
+// every change of lifecycle, fault, controller or command).
+//
+// Threads: the loop thread (never locks), the consumer thread, and HTTP
+// handler threads calling command/activate/state. The loop's command and
+// mailbox sides are single-producer, so the daemon side is serialised by
+// mutex_ (never taken by the loop thread).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "daemon/stream/hub.hpp"
+#include "rt/loop/loop.hpp"
+#include "rt/tools/codec/design_commands.hpp"
+
+namespace amb::daemon {
+
+struct LiveRigOptions {
+  std::string io = "sim";  ///< "sim" | "udp"
+  std::string peer_address = "127.0.0.1";
+  int peer_port = 0;
+  bool levitate_at_start = false;
+  /// Consecutive overrunning ticks that trip the watchdog while levitated
+  /// (the loop's default is 3; a shared machine without isolated cores may
+  /// need more to levitate at all, see docs/PERFORMANCE.md "Daemon").
+  int watchdog_overruns = loop::LoopConfig{}.watchdog_overruns;
+  loop::RtPolicyRequest policy{};
+  /// io = sim: the rig's truth (frf_request "rig": kx/ki scales, delay,
+  /// noise, seed) and the disk unbalance.
+  nlohmann::json sim_rig = nlohmann::json::object();
+  double unbalance_kg_m = 0.0;
+};
+
+class LiveRig {
+ public:
+  LiveRig(LiveRigOptions options, StreamHub& hub);
+  ~LiveRig();
+  LiveRig(const LiveRig&) = delete;
+  LiveRig& operator=(const LiveRig&) = delete;
+
+  /// Configures the loop with `safe` (its PID part) as the safe controller
+  /// under `safe_id`, and starts the loop and consumer threads.
+  void start(const codec::ControllerFile& safe, std::uint32_t safe_id, const std::string& safe_name);
+  void stop();
+
+  void levitate(bool on);
+  void set_speed_rpm(double rpm);
+  void clear_fault();
+  /// Offers a controller (validated against the loop); waits up to `wait_ms`
+  /// for the loop to take it. Returns true when it is active.
+  bool activate(const codec::ControllerFile& file, std::uint32_t id, const std::string& name, int wait_ms = 1000);
+
+  /// docs/API.md rig state.
+  [[nodiscard]] nlohmann::json state() const;
+  [[nodiscard]] std::string lifecycle() const;
+  [[nodiscard]] const std::string& backend() const noexcept { return options_.io; }
+  /// The policy summary (empty until the loop thread applied it).
+  [[nodiscard]] nlohmann::json policy() const;
+
+  /// A rig-time run owns the rig while set (rig commands answer 409).
+  void set_owner(std::optional<std::int64_t> run_id);
+  [[nodiscard]] std::optional<std::int64_t> owner() const;
+
+  [[nodiscard]] const loop::LoopStats& stats() const noexcept { return stats_; }
+
+ private:
+  void consume();
+  void publish_state_if_changed(bool force);
+
+  LiveRigOptions options_;
+  StreamHub& hub_;
+  std::unique_ptr<loop::IoBackend> backend_;
+  loop::RigLoop rig_;
+  loop::LoopStats stats_;
+  std::atomic<bool> stop_{false}, started_{false};
+  std::thread loop_thread_, consumer_thread_;
+
+  mutable std::mutex mutex_;  // daemon side of the loop; the fields below
+  loop::LoopCommand cmd_{};
+  std::map<std::uint32_t, std::string> names_;
+  std::optional<std::int64_t> owner_;
+  loop::RtPolicyReport policy_{};
+  bool policy_ready_ = false;
+
+  std::atomic<double> speed_rad_s_{0.0};
+  nlohmann::json last_published_;  // consumer thread only
+};
+
+}  // namespace amb::daemon

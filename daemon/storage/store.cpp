@@ -1,0 +1,272 @@
+#include "daemon/storage/store.hpp"
+
+#include <sodium.h>
+
+#include <cstring>
+#include <functional>
+
+namespace amb::daemon {
+
+using nlohmann::json;
+
+std::string hash_hex(const std::string& data) {
+  static const int sodium_ready = sodium_init();  // idempotent; < 0 only when no entropy source
+  if (sodium_ready < 0) throw StorageError("libsodium failed to initialise");
+  unsigned char h[crypto_generichash_BYTES];
+  crypto_generichash(h, sizeof h, reinterpret_cast<const unsigned char*>(data.data()), data.size(), nullptr, 0);
+  char hex[2 * crypto_generichash_BYTES + 1];
+  sodium_bin2hex(hex, sizeof hex, h, sizeof h);
+  return hex;
+}
+
+namespace {
+
+SqlValue opt(const std::optional<std::int64_t>& v) {
+  if (v) return *v;
+  return nullptr;
+}
+
+json parse_col(const json& v) { return v.is_string() ? json::parse(v.get<std::string>()) : json(nullptr); }
+
+Page page_of(std::vector<Row> rows, int limit, const std::function<json(const Row&)>& map,
+             const char* cursor_col = "id") {
+  Page p;
+  const bool more = static_cast<int>(rows.size()) > limit;
+  if (more) rows.resize(static_cast<std::size_t>(limit));
+  for (const auto& r : rows) p.items.push_back(map(r));
+  if (more && !rows.empty()) p.next_cursor = rows.back().values.at(cursor_col).get<std::int64_t>();
+  return p;
+}
+
+json model_json(const Row& r, bool with_rotor) {
+  json j = {{"id", r.values.at("id")}, {"name", r.values.at("name")}, {"created_at", r.values.at("created_at")},
+            {"hash", r.values.at("hash")}};
+  if (with_rotor) j["rotor"] = parse_col(r.values.at("rotor"));
+  return j;
+}
+
+json controller_json(const Row& r, bool with_file) {
+  json j = {{"id", r.values.at("id")}, {"name", r.values.at("name")}, {"kind", r.values.at("kind")},
+            {"created_at", r.values.at("created_at")}, {"hash", r.values.at("hash")}};
+  if (!r.values.at("run_id").is_null()) j["run_id"] = r.values.at("run_id");
+  if (with_file) j["file"] = parse_col(r.values.at("file"));
+  return j;
+}
+
+json run_json(const Row& r) {
+  const auto& v = r.values;
+  const double done = v.at("progress_done").get<double>(), total = v.at("progress_total").get<double>();
+  json j = {{"id", v.at("id")},
+            {"kind", v.at("kind")},
+            {"state", v.at("state")},
+            {"progress",
+             {{"done", done}, {"total", total}, {"fraction", total > 0 ? done / total : 0.0}, {"eta_s", v.at("eta_s")}}},
+            {"created_at", v.at("created_at")},
+            {"started_at", v.at("started_at")},
+            {"finished_at", v.at("finished_at")},
+            {"params", parse_col(v.at("request")).value("params", json::object())},
+            {"provenance", parse_col(v.at("provenance"))},
+            {"has_result", v.at("has_result").get<std::int64_t>() != 0}};
+  for (const char* k : {"model_id", "controller_id", "frf_run_id"})
+    if (!v.at(k).is_null()) j[k] = v.at(k);
+  if (!v.at("result_controller_id").is_null()) j["result_controller_id"] = v.at("result_controller_id");
+  if (!v.at("error").is_null()) j["error"] = parse_col(v.at("error"));
+  return j;
+}
+
+constexpr const char* kRunCols =
+    "id, kind, state, request, model_id, controller_id, frf_run_id, result_controller_id, created_at, started_at, "
+    "finished_at, progress_done, progress_total, eta_s, provenance, error, result IS NOT NULL AS has_result";
+
+}  // namespace
+
+json Store::insert_model(const std::string& name, const json& rotor) {
+  const std::string text = rotor.dump();
+  const std::string now = utc_now();
+  const auto id = db_.exec("INSERT INTO models(name, created_at, rotor, hash) VALUES (?,?,?,?)",
+                           {name, now, text, hash_hex(text)});
+  return *model(id);
+}
+
+std::optional<json> Store::model(std::int64_t id, bool with_rotor) {
+  auto rows = db_.query("SELECT * FROM models WHERE id = ?", {id});
+  if (rows.empty()) return std::nullopt;
+  return model_json(rows.front(), with_rotor);
+}
+
+Page Store::models(std::optional<std::int64_t> cursor, int limit) {
+  auto rows = db_.query("SELECT * FROM models WHERE id < ? ORDER BY id DESC LIMIT ?",
+                        {cursor.value_or(INT64_MAX), std::int64_t{limit} + 1});
+  return page_of(std::move(rows), limit, [](const Row& r) { return model_json(r, false); });
+}
+
+json Store::insert_controller(const std::string& name, const std::string& kind, const json& file,
+                              std::optional<std::int64_t> run_id) {
+  const std::string text = file.dump();
+  const auto id = db_.exec("INSERT INTO controllers(name, kind, created_at, run_id, file, hash) VALUES (?,?,?,?,?,?)",
+                           {name, kind, utc_now(), opt(run_id), text, hash_hex(text)});
+  return *controller(id);
+}
+
+std::optional<json> Store::controller(std::int64_t id, bool with_file) {
+  auto rows = db_.query("SELECT * FROM controllers WHERE id = ?", {id});
+  if (rows.empty()) return std::nullopt;
+  return controller_json(rows.front(), with_file);
+}
+
+std::optional<json> Store::controller_by_name(const std::string& name) {
+  auto rows = db_.query("SELECT * FROM controllers WHERE name = ? ORDER BY id LIMIT 1", {name});
+  if (rows.empty()) return std::nullopt;
+  return controller_json(rows.front(), true);
+}
+
+Page Store::controllers(std::optional<std::int64_t> cursor, int limit) {
+  auto rows = db_.query("SELECT * FROM controllers WHERE id < ? ORDER BY id DESC LIMIT ?",
+                        {cursor.value_or(INT64_MAX), std::int64_t{limit} + 1});
+  return page_of(std::move(rows), limit, [](const Row& r) { return controller_json(r, false); });
+}
+
+std::int64_t Store::insert_run(const NewRun& r) {
+  return db_.exec(
+      "INSERT INTO runs(kind, state, request, params, model_id, controller_id, frf_run_id, created_at, provenance) "
+      "VALUES (?,'queued',?,?,?,?,?,?,?)",
+      {r.kind, r.request.dump(), r.params.dump(), opt(r.model_id), opt(r.controller_id), opt(r.frf_run_id), utc_now(),
+       r.provenance.dump()});
+}
+
+std::optional<json> Store::run(std::int64_t id) {
+  auto rows = db_.query(std::string("SELECT ") + kRunCols + " FROM runs WHERE id = ?", {id});
+  if (rows.empty()) return std::nullopt;
+  return run_json(rows.front());
+}
+
+std::optional<std::string> Store::run_result(std::int64_t id) {
+  auto rows = db_.query("SELECT result FROM runs WHERE id = ?", {id});
+  if (rows.empty() || rows.front().values.at("result").is_null()) return std::nullopt;
+  return rows.front().values.at("result").get<std::string>();
+}
+
+Page Store::runs(std::optional<std::int64_t> cursor, int limit, const std::string& state_filter) {
+  std::vector<Row> rows;
+  if (state_filter.empty())
+    rows = db_.query(std::string("SELECT ") + kRunCols + " FROM runs WHERE id < ? ORDER BY id DESC LIMIT ?",
+                     {cursor.value_or(INT64_MAX), std::int64_t{limit} + 1});
+  else
+    rows = db_.query(std::string("SELECT ") + kRunCols +
+                         " FROM runs WHERE id < ? AND state = ? ORDER BY id DESC LIMIT ?",
+                     {cursor.value_or(INT64_MAX), state_filter, std::int64_t{limit} + 1});
+  return page_of(std::move(rows), limit, run_json);
+}
+
+void Store::set_run_started(std::int64_t id) {
+  db_.exec("UPDATE runs SET state = 'running', started_at = ? WHERE id = ? AND state = 'queued'", {utc_now(), id});
+}
+
+void Store::set_run_progress(std::int64_t id, double done, double total, std::optional<double> eta_s) {
+  db_.exec("UPDATE runs SET progress_done = ?, progress_total = ?, eta_s = ? WHERE id = ?",
+           {done, total, eta_s ? SqlValue(*eta_s) : SqlValue(nullptr), id});
+}
+
+void Store::set_run_finished(std::int64_t id, const std::string& state, const std::optional<json>& result,
+                             const std::optional<json>& error, std::optional<std::int64_t> result_controller_id) {
+  db_.exec(
+      "UPDATE runs SET state = ?, finished_at = ?, result = ?, error = ?, result_controller_id = ?, "
+      "controller_id = COALESCE(controller_id, ?), "
+      "eta_s = CASE WHEN ? = 'completed' THEN 0 ELSE eta_s END WHERE id = ?",
+      {state, utc_now(), result ? SqlValue(result->dump()) : SqlValue(nullptr),
+       error ? SqlValue(error->dump()) : SqlValue(nullptr), opt(result_controller_id), opt(result_controller_id), state,
+       id});
+}
+
+int Store::mark_interrupted() {
+  return db_.exec_changes(
+      "UPDATE runs SET state = 'interrupted', finished_at = ?, "
+      "error = json_object('detail', 'the daemon stopped while the run was ' || state) "
+      "WHERE state IN ('queued', 'running')",
+      {utc_now()});
+}
+
+void Store::insert_point(std::int64_t run_id, std::int64_t seq, const json& row) {
+  db_.exec("INSERT INTO run_points(run_id, seq, row) VALUES (?,?,?)", {run_id, seq, row.dump()});
+}
+
+Page Store::points(std::int64_t run_id, std::optional<std::int64_t> cursor, int limit) {
+  auto rows = db_.query("SELECT seq, row FROM run_points WHERE run_id = ? AND seq > ? ORDER BY seq LIMIT ?",
+                        {run_id, cursor.value_or(-1), std::int64_t{limit} + 1});
+  return page_of(
+      std::move(rows), limit,
+      [](const Row& r) { return json{{"seq", r.values.at("seq")}, {"row", parse_col(r.values.at("row"))}}; }, "seq");
+}
+
+std::int64_t Store::point_count(std::int64_t run_id) {
+  return db_.query("SELECT count(*) AS n FROM run_points WHERE run_id = ?", {run_id})
+      .front()
+      .values.at("n")
+      .get<std::int64_t>();
+}
+
+void Store::insert_event(std::int64_t run_id, const std::string& type, const json& data) {
+  db_.exec("INSERT INTO run_events(run_id, t, type, data) VALUES (?,?,?,?)", {run_id, utc_now(), type, data.dump()});
+}
+
+std::int64_t Store::event_count(std::int64_t run_id) {
+  return db_.query("SELECT count(*) AS n FROM run_events WHERE run_id = ?", {run_id})
+      .front()
+      .values.at("n")
+      .get<std::int64_t>();
+}
+
+void Store::insert_sample_chunk(std::int64_t run_id, std::int64_t seq, int channels, int samples, double t0_s,
+                                const std::vector<float>& data) {
+  Blob b(data.size() * sizeof(float));
+  std::memcpy(b.data(), data.data(), b.size());  // little-endian hosts only (x86-64, aarch64)
+  db_.exec("INSERT INTO sample_chunks(run_id, seq, channels, samples, t0_s, data) VALUES (?,?,?,?,?,?)",
+           {run_id, seq, std::int64_t{channels}, std::int64_t{samples}, t0_s, std::move(b)});
+}
+
+std::vector<Store::SampleChunk> Store::sample_chunks(std::int64_t run_id) {
+  std::vector<SampleChunk> out;
+  for (const auto& r : db_.query("SELECT * FROM sample_chunks WHERE run_id = ? ORDER BY seq", {run_id})) {
+    SampleChunk c;
+    c.channels = r.values.at("channels").get<int>();
+    c.samples = r.values.at("samples").get<int>();
+    c.t0_s = r.values.at("t0_s").get<double>();
+    if (const Blob* b = r.blob("data")) {
+      c.data.resize(b->size() / sizeof(float));
+      std::memcpy(c.data.data(), b->data(), c.data.size() * sizeof(float));
+    }
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+void Store::insert_token(const std::string& token_hash, const std::string& role) {
+  db_.exec("INSERT INTO tokens(hash, role, created_at) VALUES (?,?,?)", {token_hash, role, utc_now()});
+}
+
+std::optional<std::string> Store::token_role(const std::string& token_hash) {
+  auto rows = db_.query("SELECT role FROM tokens WHERE hash = ?", {token_hash});
+  if (rows.empty()) return std::nullopt;
+  return rows.front().values.at("role").get<std::string>();
+}
+
+std::optional<Store::StoredResponse> Store::idempotent(const std::string& key) {
+  auto rows = db_.query("SELECT * FROM idempotency_keys WHERE key = ?", {key});
+  if (rows.empty()) return std::nullopt;
+  const auto& v = rows.front().values;
+  StoredResponse r;
+  r.body_hash = v.at("body_hash").get<std::string>();
+  r.status = v.at("status").get<int>();
+  r.location = v.at("location").is_null() ? "" : v.at("location").get<std::string>();
+  r.body = v.at("body").get<std::string>();
+  return r;
+}
+
+bool Store::store_idempotent(const std::string& key, const StoredResponse& r) {
+  return db_.exec_changes(
+             "INSERT OR IGNORE INTO idempotency_keys(key, body_hash, status, location, body, created_at) "
+             "VALUES (?,?,?,?,?,?)",
+             {key, r.body_hash, std::int64_t{r.status}, r.location, r.body, utc_now()}) == 1;
+}
+
+}  // namespace amb::daemon

@@ -1,0 +1,293 @@
+#!/usr/bin/env python3
+"""ambd end to end: a real daemon on a loopback port (--port 0, temporary
+database, --auth with tokens made by `ambd token create`), driven over real
+HTTP and WebSocket connections.
+
+Covers: runs started and watched over the WebSocket (rig, design-lqg, and frf /
+runup when the registry has them), results and points, activation of a
+designed LQG (200) and refusal of an unstable PID (409 with poles), abort, the
+roles (401 / 403 / operator), every OpenAPI path answering, SIGTERM recording
+a running run as aborted.
+"""
+import argparse
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ambd_client import Daemon, WebSocket, wait_until  # noqa: E402
+
+ARGS = None
+D = None
+OP = VIEW = None
+TMP = None
+
+
+def setUpModule():
+    global D, OP, VIEW, TMP
+    TMP = tempfile.mkdtemp(prefix="ambd_it_")
+    db = os.path.join(TMP, "ambd.sqlite")
+    OP = subprocess.check_output([ARGS.ambd, "token", "create", "--role", "operator", "--db", db], text=True).strip()
+    VIEW = subprocess.check_output([ARGS.ambd, "token", "create", "--role", "viewer", "--db", db], text=True).strip()
+    D = Daemon(ARGS.ambd, db, ["--auth"])
+
+
+def tearDownModule():
+    if D:
+        D.stop()
+    shutil.rmtree(TMP, ignore_errors=True)
+
+
+def op(method, path, body=None, **kw):
+    return D.http(method, path, body, token=OP, **kw)
+
+
+def start_run(body):
+    st, h, r = op("POST", "/api/v1/runs", body)
+    assert st == 202, (st, r)
+    assert h["Location"] == "/api/v1/runs/%d" % r["id"]
+    return r["id"]
+
+
+def wait_run(run_id, timeout=120):
+    def done():
+        st, _, r = op("GET", "/api/v1/runs/%d" % run_id)
+        return r if r["state"] not in ("queued", "running") else None
+    return wait_until(done, timeout)
+
+
+def kind_registered(kind):
+    st, _, r = op("POST", "/api/v1/runs", {"kind": kind, "params": {"__probe__": 1}})
+    return not (st == 422 and r.get("pointer") == "/kind")
+
+
+class Watcher:
+    """A WebSocket subscriber collecting every message on a thread."""
+
+    def __init__(self, hz=30, token=None):
+        token = token or VIEW
+        self.ws = WebSocket(D.host, D.port, "/api/v1/stream?access_token=" + token)
+        assert self.ws.status == 101, self.ws.head
+        self.msgs = []
+        self.lock = threading.Lock()
+        hello = self.ws.recv_json()
+        assert hello["type"] == "hello", hello
+        self.msgs.append(hello)
+        self.ws.send_json({"type": "subscribe", "telemetry_hz": hz, "events": True})
+        self.t = threading.Thread(target=self._run, daemon=True)
+        self.t.start()
+
+    def _run(self):
+        try:
+            while True:
+                m = self.ws.recv_json()
+                if m is None:
+                    return
+                with self.lock:
+                    self.msgs.append(m)
+        except (OSError, ConnectionError):
+            return
+
+    def of(self, type_, **match):
+        with self.lock:
+            return [m for m in self.msgs if m["type"] == type_ and all(m.get(k) == v for k, v in match.items())]
+
+    def close(self):
+        self.ws.close()
+
+
+class Rest(unittest.TestCase):
+    def test_health_needs_no_token(self):
+        st, _, r = D.http("GET", "/api/v1/health")
+        self.assertEqual(st, 200)
+        self.assertEqual(r["status"], "ok")
+        self.assertEqual(r["database"], "ok")
+
+    def test_roles(self):
+        st, h, r = D.http("GET", "/api/v1/rig")
+        self.assertEqual(st, 401)
+        self.assertIn("problem+json", h["Content-Type"])
+        self.assertEqual(D.http("GET", "/api/v1/rig", token="nope")[0], 401)
+        self.assertEqual(D.http("GET", "/api/v1/rig", token=VIEW)[0], 200)
+        self.assertEqual(D.http("GET", "/api/v1/whoami", token=VIEW)[2]["role"], "viewer")
+        st, _, r = D.http("POST", "/api/v1/rig/commands", {"command": "clear_fault"}, token=VIEW)
+        self.assertEqual(st, 403)
+        self.assertEqual(r["status"], 403)
+        self.assertEqual(D.http("POST", "/api/v1/rig/commands", {"command": "clear_fault"}, token=OP)[0], 200)
+        ws = WebSocket(D.host, D.port, "/api/v1/stream")
+        self.assertEqual(ws.status, 401)
+        ws.close()
+
+    def test_bad_bodies(self):
+        st, _, r = op("POST", "/api/v1/rig/commands", {"command": "speed", "speed_rpm": 20000})
+        self.assertEqual((st, r["pointer"]), (422, "/speed_rpm"))
+        st, _, r = op("POST", "/api/v1/runs", {"kind": "rig", "colour": 1})
+        self.assertEqual((st, r["pointer"]), (422, "/colour"))
+        self.assertEqual(op("POST", "/api/v1/runs", "{not json")[0], 400)
+        # The limit is enforced from Content-Length, before the body is read.
+        sock = socket.create_connection((D.host, D.port), timeout=10)
+        sock.sendall(("POST /api/v1/models HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer %s\r\n"
+                      "Content-Type: application/json\r\nContent-Length: %d\r\n\r\n" % (OP, 4 * 1024 * 1024 + 10)).encode())
+        self.assertIn(b" 413 ", sock.recv(4096).split(b"\r\n")[0] + b" ")
+        sock.close()
+
+    def test_idempotency_over_http(self):
+        body = {"name": "idem", "preset": "paper-rig"}
+        a = op("POST", "/api/v1/models", body, headers={"Idempotency-Key": "it-1"})
+        b = op("POST", "/api/v1/models", body, headers={"Idempotency-Key": "it-1"})
+        self.assertEqual(a[0], 201)
+        self.assertEqual(a[2]["id"], b[2]["id"])
+        self.assertEqual(op("POST", "/api/v1/models", {"name": "other", "preset": "paper-rig"},
+                            headers={"Idempotency-Key": "it-1"})[0], 422)
+
+    def test_every_openapi_path_answers(self):
+        st, _, doc = D.http("GET", "/api/v1/openapi.json")
+        self.assertEqual(st, 200)
+        model = op("POST", "/api/v1/models", {"name": "oa", "preset": "paper-rig"})[2]["id"]
+        run = start_run({"kind": "record", "params": {"seconds": 0.3, "rate_hz": 50}})
+        self.assertEqual(wait_run(run)["state"], "completed")
+        controller = op("GET", "/api/v1/controllers?limit=500")[2]["items"][-1]["id"]  # the safe PID
+        checked = 0
+        for path, ops in doc["paths"].items():
+            for method in ops:
+                p = path
+                if "{id}" in p:
+                    i = model if p.startswith("/api/v1/models") else run if p.startswith("/api/v1/runs") else controller
+                    p = p.replace("{id}", str(i))
+                st, _, r = op(method.upper(), p, {} if method == "post" else None)
+                self.assertNotIn(st, (404, 405), "%s %s -> %s %s" % (method, p, st, r))
+                checked += 1
+        print("openapi: %d operations answered" % checked)
+        self.assertGreaterEqual(checked, 20)
+
+
+class RunsOverWebSocket(unittest.TestCase):
+    def test_rig_run_watched_over_websocket(self):
+        w = Watcher(hz=30)
+        try:
+            # virtual clock: 1 s of rig time, deterministic (a real-time run on this shared machine trips the
+            # watchdog of run_rig's own loop, which keeps the default of 3 overruns)
+            run = start_run({"kind": "rig", "params": {"seconds": 1.0, "speed_rpm": 1200}})
+            r = wait_run(run, 60)
+            self.assertEqual(r["state"], "completed", r)
+            wait_until(lambda: w.of("run_state", run_id=run, state="completed"), 10)
+            self.assertTrue(w.of("run_state", run_id=run, state="running"))
+            self.assertTrue(w.of("run_progress", run_id=run))
+            st, _, res = op("GET", "/api/v1/runs/%d/result" % run)
+            self.assertEqual(st, 200)
+            self.assertEqual(res["lifecycle"], "levitated")
+            self.assertEqual(res["ticks_executed"], 10000)  # 1 s at 10 kHz
+            st, h, csv = op("GET", "/api/v1/runs/%d/result?format=csv" % run)
+            self.assertEqual(st, 200)
+            self.assertIn("text/csv", h["Content-Type"])
+            self.assertEqual(r["provenance"]["rig"]["backend"], "sim")
+            # telemetry: 30 Hz, increasing seq, the three planes
+            time.sleep(0.5)
+            tel = w.of("telemetry")
+            self.assertGreater(len(tel), 10)
+            self.assertEqual(set(tel[-1]["planes"]), {"amb1", "disk", "amb2"})
+            self.assertEqual(len(tel[-1]["currents_A"]), 4)
+            with w.lock:
+                seqs = [m["seq"] for m in w.msgs]
+            self.assertEqual(seqs, sorted(seqs))
+            self.assertEqual(len(seqs), len(set(seqs)))
+            print("websocket: %d messages, %d telemetry" % (len(seqs), len(tel)))
+        finally:
+            w.close()
+
+    def test_design_lqg_then_activate_and_unstable_pid_refused(self):
+        w = Watcher(hz=0)
+        try:
+            run = start_run({"kind": "design-lqg", "params": {"lqg": {"preset": "LQG2"}}})
+            r = wait_run(run)
+            self.assertEqual(r["state"], "completed", r)
+            cid = r["controller_id"]
+            wait_until(lambda: w.of("run_state", run_id=run, state="completed"), 10)
+            st, _, c = op("GET", "/api/v1/controllers/%d" % cid)
+            self.assertEqual((st, c["run_id"]), (200, run))
+            st, _, rig = op("POST", "/api/v1/controllers/%d/activate" % cid)
+            self.assertEqual(st, 200, rig)
+            self.assertEqual(rig["active_controller"]["id"], cid)
+            wait_until(lambda: [m for m in w.of("rig_state") if m["state"]["active_controller"]["id"] == cid], 10)
+
+            bad = wait_run(start_run({"kind": "design-pid", "params": {"pid": [{"kp": -20000, "ki": 0, "kd": 16}]}}))
+            st, _, p = op("POST", "/api/v1/controllers/%d/activate" % bad["controller_id"])
+            self.assertEqual(st, 409, p)
+            self.assertEqual(p["reason"], "unstable")
+            self.assertTrue(p["checks"]["poles"])
+            self.assertGreater(p["checks"]["max_pole_modulus"], 1.0)
+            self.assertEqual(op("GET", "/api/v1/rig")[2]["active_controller"]["id"], cid)
+            # back to the safe PID for the other tests
+            safe = op("GET", "/api/v1/controllers?limit=500")[2]["items"][-1]["id"]
+            self.assertEqual(op("POST", "/api/v1/controllers/%d/activate" % safe)[0], 200)
+        finally:
+            w.close()
+
+    def test_abort(self):
+        w = Watcher(hz=0)
+        try:
+            run = start_run({"kind": "record", "params": {"seconds": 60, "rate_hz": 100}})
+            wait_until(lambda: op("GET", "/api/v1/runs/%d" % run)[2]["state"] == "running", 10)
+            self.assertEqual(op("POST", "/api/v1/runs", {"kind": "rig", "params": {"seconds": 0.1}})[0], 409)
+            st, _, r = op("POST", "/api/v1/runs/%d/abort" % run)
+            self.assertEqual((st, r["state"]), (202, "aborted"))
+            wait_until(lambda: w.of("run_state", run_id=run, state="aborted"), 10)
+            wait_until(lambda: "run_id" not in op("GET", "/api/v1/rig")[2], 10)
+        finally:
+            w.close()
+
+    def test_frf_if_registered(self):
+        if not kind_registered("frf"):
+            self.skipTest("frf is not in codec::run_kinds() yet")
+        w = Watcher(hz=0)
+        try:
+            run = start_run({"kind": "frf", "params": {"frequencies": {"start_hz": 20, "stop_hz": 200, "count": 3,
+                                                                        "spacing": "log"}}})
+            r = wait_run(run, 240)
+            self.assertEqual(r["state"], "completed", r)
+            st, _, pts = op("GET", "/api/v1/runs/%d/points?limit=500" % run)
+            self.assertEqual(len(pts["items"]), 3)
+            self.assertEqual(len(w.of("run_point", run_id=run)), 3)
+            st, _, res = op("GET", "/api/v1/runs/%d/result" % run)
+            self.assertEqual(len(res["frequencies_hz"]), 3)
+        finally:
+            w.close()
+
+    def test_runup_if_registered(self):
+        if not kind_registered("runup"):
+            self.skipTest("runup is not in codec::run_kinds() yet")
+        run = start_run({"kind": "runup", "params": {"max_rpm": 3000}})
+        r = wait_run(run, 240)
+        self.assertEqual(r["state"], "completed", r)
+        st, _, pts = op("GET", "/api/v1/runs/%d/points?limit=5" % run)
+        self.assertGreater(len(pts["items"]), 0)
+
+
+class Shutdown(unittest.TestCase):
+    def test_sigterm_records_running_run_aborted(self):
+        db = os.path.join(TMP, "term.sqlite")
+        d = Daemon(ARGS.ambd, db)
+        st, _, r = d.http("POST", "/api/v1/runs", {"kind": "record", "params": {"seconds": 60}})
+        self.assertEqual(st, 202)
+        wait_until(lambda: d.http("GET", "/api/v1/runs/%d" % r["id"])[2]["state"] == "running", 10)
+        self.assertEqual(d.stop("term"), 0)
+        d2 = Daemon(ARGS.ambd, db)
+        try:
+            self.assertEqual(d2.http("GET", "/api/v1/runs/%d" % r["id"])[2]["state"], "aborted")
+        finally:
+            d2.stop()
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ambd", required=True)
+    ap.add_argument("--amb")
+    ARGS, rest = ap.parse_known_args()
+    unittest.main(argv=[sys.argv[0], "-v", *rest])
