@@ -107,6 +107,15 @@ json RunManager::start(const json& body) {
     for (const auto& k : kinds_) names += (names.empty() ? "" : ", ") + k.name;
     throw ApiError(422, "Unknown run kind", "unknown kind '" + kind_name + "'; known: " + names, "/kind");
   }
+  // The codec's rig-time campaigns (frf, runup, step-test, paper, rig) run on
+  // a simulated rig of their own (as fast as possible); on hardware they
+  // would have to drive the live loop in real time, which is not wired yet.
+  // Refuse rather than simulate while the operator thinks the rig is measured.
+  if (kind->needs_rig && !kind->daemon_kind && rig_ != nullptr && rig_->backend() != "sim")
+    throw ApiError(409, "Not on hardware yet",
+                   "run kind '" + kind_name + "' runs on the simulated rig only; this daemon drives the '" +
+                       rig_->backend() + "' backend (use kind 'record' to record the live rig)",
+                   "/kind");
   json params = body.value("params", json::object());
   json provenance = {{"software", {{"name", "ambd"}, {"version", options_.version}}},
                      {"kind", kind_name},

@@ -39,6 +39,16 @@ void validate(const RunupConfig& c) {
   if (!(c.low_speed_rpm > 0) || c.low_speed_rpm >= c.max_rpm)
     throw ConfigError("/low_speed_rpm", "must be in (0, max_rpm)");
   if (!(c.resonance_window > 0 && c.resonance_window < 0.5)) throw ConfigError("/resonance_window", "must be in (0, 0.5)");
+  for (size_t i = 0; i < c.speed_steps_rpm.size(); ++i) {
+    const double v = c.speed_steps_rpm[i];
+    if (!(v >= 0) || !std::isfinite(v)) throw ConfigError("/speed_steps_rpm/" + std::to_string(i), "must be >= 0");
+    if (v > c.max_rpm)
+      throw ConfigError("/speed_steps_rpm/" + std::to_string(i), "above max_rpm (" + std::to_string(c.max_rpm) + " rpm)");
+    if (v > c.rated_rpm)
+      throw ConfigError("/speed_steps_rpm/" + std::to_string(i), "speed " + std::to_string(v) + " rpm is above the rated " +
+                                                                   std::to_string(c.rated_rpm) + " rpm");
+  }
+  if (!(c.step_dwell_s > 0)) throw ConfigError("/step_dwell_s", "must be > 0");
 }
 
 std::vector<size_t> prominent_peaks(const std::vector<double>& y, double min_prominence) {
@@ -135,6 +145,9 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
   long n_block = 0;
   ident::SineFit<6> fit;
   std::array<double, 3> radius{};
+  OrbitSnapshot block_orbit, low_orbit, max_orbit;
+  double max_sum = -1;
+  bool have_low = false;
   auto close_block = [&] {
     const auto r = fit.solve();
     RunupRow row;
@@ -145,11 +158,25 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
       const cdouble X = r.phasor[static_cast<size_t>(2 * p)], Y = r.phasor[static_cast<size_t>(2 * p + 1)];
       const cdouble j(0, 1);
       auto& pr = row.planes[static_cast<size_t>(p)];
+      pr.x_m = X;
+      pr.y_m = Y;
       pr.amp_m = 0.5 * (std::abs(X + j * Y) + std::abs(X - j * Y));
       pr.phase_rad = std::arg(X);
       pr.radius_m = radius[static_cast<size_t>(p)];
     }
     out.rows.push_back(row);
+    block_orbit.speed_rpm = row.speed_rpm;
+    const double sum = row.planes[0].amp_m + row.planes[1].amp_m + row.planes[2].amp_m;
+    if (!have_low && row.speed_rpm >= c.low_speed_rpm) {
+      low_orbit = block_orbit;
+      low_orbit.label = "low_speed";
+      have_low = true;
+    }
+    if (sum > max_sum) {
+      max_sum = sum;
+      max_orbit = block_orbit;
+      max_orbit.label = "max_response";
+    }
     if (on_row) on_row(out.rows.back());
   };
   auto sink = [&](const loop::TelemetryFrame& f) {
@@ -168,11 +195,17 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
       t_sum = w_sum = 0;
       n_block = 0;
       radius = {};
+      for (auto& v : block_orbit.x_m) v.clear();
+      for (auto& v : block_orbit.y_m) v.clear();
       in_block = true;
     }
     std::array<double, 6> x{};
     for (size_t i = 0; i < 6; ++i) x[i] = f.monitored_m[i];
     fit.add_phase(theta, x);
+    for (size_t p = 0; p < 3; ++p) {
+      block_orbit.x_m[p].push_back(x[2 * p]);
+      block_orbit.y_m[p].push_back(x[2 * p + 1]);
+    }
     for (int p = 0; p < 3; ++p)
       radius[static_cast<size_t>(p)] = std::max(radius[static_cast<size_t>(p)], std::hypot(x[static_cast<size_t>(2 * p)], x[static_cast<size_t>(2 * p + 1)]));
     t_sum += f.t_s;
@@ -195,11 +228,29 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
   loop::LoopCommand cmd = s.last_command();
   cmd.speed_command_rad_s = c.max_rpm * kRpm;
   s.command(cmd);
-  const double ramp_s = c.max_rpm / c.accel_rpm_s;
-  const auto ramp_ticks = static_cast<std::int64_t>(std::ceil((ramp_s + c.dwell_s) / ts));
-  for (std::int64_t left = ramp_ticks; left > 0; left -= chunk) {
-    check_abort();
-    s.run(std::min(left, chunk), sink);
+  auto run_for = [&](double seconds) {
+    for (std::int64_t left = static_cast<std::int64_t>(std::ceil(seconds / ts)); left > 0; left -= chunk) {
+      check_abort();
+      s.run(std::min(left, chunk), sink);
+    }
+  };
+  if (c.speed_steps_rpm.empty()) {
+    run_for(c.max_rpm / c.accel_rpm_s + c.dwell_s);
+  } else {
+    double from = 0;
+    for (double step : c.speed_steps_rpm) {
+      cmd.speed_command_rad_s = step * kRpm;
+      s.command(cmd);
+      run_for(std::abs(step - from) / c.accel_rpm_s + c.step_dwell_s);
+      from = step;
+    }
+  }
+  if (!out.rows.empty()) {
+    OrbitSnapshot top = block_orbit;
+    top.label = "top_speed";
+    if (have_low) out.orbits.push_back(low_orbit);
+    out.orbits.push_back(max_orbit);
+    out.orbits.push_back(top);
   }
   out.ticks = s.tick();
   out.rig_time_s = static_cast<double>(out.ticks) * ts;

@@ -30,6 +30,7 @@
 
 #include <array>
 #include <atomic>
+#include <complex>
 #include <functional>
 #include <optional>
 #include <string>
@@ -45,6 +46,11 @@ struct RunupConfig {
   double accel_rpm_s = 10000.0 / 60; ///< drive ramp (60 s to the top speed)
   double settle_s = 0.5;             ///< levitated at rest before spinning
   double dwell_s = 0.2;              ///< held at the top speed at the end
+  /// Steps instead of a ramp: the speed command goes to each value in turn
+  /// (at accel_rpm_s) and is held step_dwell_s there; max_rpm is then the
+  /// largest step. Empty = one ramp to max_rpm.
+  std::vector<double> speed_steps_rpm;
+  double step_dwell_s = 2.0;
   double block_s = 0.05;             ///< tracking block, whole revolutions
   double min_speed_rpm = 120.0;      ///< no 1x analysis below
   double low_speed_rpm = 900.0;      ///< Table 3's low speed
@@ -60,6 +66,7 @@ void validate(const RunupConfig& c);
 inline constexpr std::array<const char*, 3> kPlaneNames = {"amb1", "disk", "amb2"};
 
 struct PlaneResponse {
+  std::complex<double> x_m{}, y_m{};  ///< 1x phasors: x = Re(X e^{j theta}), the 1x orbit
   double amp_m = 0.0;     ///< 1x semi-major axis
   double phase_rad = 0.0; ///< of the x phasor, relative to the unbalance
   double radius_m = 0.0;  ///< largest |(x, y)| in the block
@@ -70,6 +77,13 @@ struct RunupRow {
   double t_s = 0.0;        ///< block middle
   double speed_rpm = 0.0;  ///< block mean
   std::array<PlaneResponse, 3> planes{};
+};
+
+/// Raw orbit samples of one tracking block (all motion, not only 1x).
+struct OrbitSnapshot {
+  std::string label;       ///< "low_speed", "max_response", "top_speed"
+  double speed_rpm = 0.0;
+  std::array<std::vector<double>, 3> x_m, y_m;
 };
 
 struct Table3Row {
@@ -84,6 +98,7 @@ struct RunupResult {
   std::array<std::vector<model::ResponsePeak>, 3> plane_peaks;  ///< API 684 per plane
   std::vector<Table3Row> table3;
   std::array<double, 3> max_radius_m{};
+  std::vector<OrbitSnapshot> orbits;
   double reached_rpm = 0.0;
   std::int64_t ticks = 0;
   double rig_time_s = 0.0;

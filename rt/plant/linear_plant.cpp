@@ -288,10 +288,12 @@ StepStatus LinearPlant::step(const PlantInput& in) noexcept {
     if (g >= static_cast<size_t>(n_grid_ - 1)) g = static_cast<size_t>(n_grid_ - 2);
     const double alpha = pos - static_cast<double>(g);
     const CMap W0(table_.data() + block * g, n_state_, n_col_);
-    const CMap W1(table_.data() + block * (g + 1), n_state_, n_col_);
     x_next_.noalias() = W0 * w_;
-    x_tmp_.noalias() = W1 * w_;
-    x_next_ += alpha * (x_tmp_ - x_next_);
+    if (alpha != 0.0) {  // on a grid speed (standstill, held speeds) one product is exact
+      const CMap W1(table_.data() + block * (g + 1), n_state_, n_col_);
+      x_tmp_.noalias() = W1 * w_;
+      x_next_ += alpha * (x_tmp_ - x_next_);
+    }
   }
   x_.swap(x_next_);  // swaps the buffers, no allocation
 

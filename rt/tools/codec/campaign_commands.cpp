@@ -244,7 +244,19 @@ json runup_json(const campaign::RunupResult& r) {
   }
   json resonances = json::array();
   for (const auto& pk : r.peaks) resonances.push_back(pk.speed_rpm);
+  json orbits = json::array();
+  for (const auto& o : r.orbits) {
+    json op = json::object();
+    for (int p = 0; p < 3; ++p) {
+      json x = json::array(), y = json::array();
+      for (double v : o.x_m[static_cast<size_t>(p)]) x.push_back(v * 1e6);
+      for (double v : o.y_m[static_cast<size_t>(p)]) y.push_back(v * 1e6);
+      op[campaign::kPlaneNames[static_cast<size_t>(p)]] = {{"x_um", x}, {"y_um", y}};
+    }
+    orbits.push_back({{"label", o.label}, {"speed_rpm", o.speed_rpm}, {"planes", op}});
+  }
   return {{"speeds_rpm", speeds}, {"planes", planes}, {"peaks", peaks}, {"resonances_rpm", resonances},
+          {"orbits", orbits},
           {"table3", {{"rows", rows}}},
           {"max_radius_um", {{"amb1", r.max_radius_m[0] * 1e6}, {"disk", r.max_radius_m[1] * 1e6}, {"amb2", r.max_radius_m[2] * 1e6}}},
           {"reached_rpm", r.reached_rpm}, {"ticks", r.ticks}, {"rig_time_s", r.rig_time_s}};
@@ -255,7 +267,8 @@ json row_json(const campaign::RunupRow& row) {
   for (int p = 0; p < 3; ++p) {
     const auto& pr = row.planes[static_cast<size_t>(p)];
     planes[campaign::kPlaneNames[static_cast<size_t>(p)]] = {
-        {"amp_um", pr.amp_m * 1e6}, {"phase_deg", pr.phase_rad * 180 / kPi}, {"radius_um", pr.radius_m * 1e6}};
+        {"amp_um", pr.amp_m * 1e6}, {"phase_deg", pr.phase_rad * 180 / kPi}, {"radius_um", pr.radius_m * 1e6},
+        {"x1x_um", {pr.x_m.real() * 1e6, pr.x_m.imag() * 1e6}}, {"y1x_um", {pr.y_m.real() * 1e6, pr.y_m.imag() * 1e6}}};
   }
   return {{"index", row.index}, {"t_s", row.t_s}, {"speed_rpm", row.speed_rpm}, {"planes", planes}};
 }
@@ -268,6 +281,11 @@ campaign::RunupConfig runup_config(const json& req) {
   c.dwell_s = req.value("dwell_s", c.dwell_s);
   c.block_s = req.value("block_s", c.block_s);
   c.low_speed_rpm = req.value("low_speed_rpm", c.low_speed_rpm);
+  if (req.contains("speed_steps_rpm")) {
+    c.speed_steps_rpm = req.at("speed_steps_rpm").get<std::vector<double>>();
+    if (!req.contains("max_rpm")) c.max_rpm = *std::max_element(c.speed_steps_rpm.begin(), c.speed_steps_rpm.end());
+  }
+  c.step_dwell_s = req.value("step_dwell_s", c.step_dwell_s);
   c.op_max_rpm = req.value("op_max_rpm", c.max_rpm);
   c.op_min_rpm = req.value("op_min_rpm", 0.8 * c.op_max_rpm);
   return c;
@@ -556,6 +574,7 @@ json run_paper(const json& req, const RunContext& ctx) {
     finish_stage(20.0 / 3);
     r.erase("speeds_rpm");  // keep the summary small; the curves are in each run-up's own result
     r.erase("planes");
+    r.erase("orbits");
     out["runups"][k] = r;
   }
   // 6. Table 3 with ratios to PID.

@@ -96,3 +96,36 @@ TEST(StepTest, PidPlateauMatchesTheBearingStiffnessAndSettles) {
 
 }  // namespace
 }  // namespace amb::campaign
+
+namespace amb::campaign {
+namespace {
+
+// Speed steps: the drive goes to each step and holds it; the tracking rows
+// of a held step sit at that speed, and the 1x amplitude of a held speed is
+// steady (the same from block to block to 1 %, a check of the tracking).
+TEST(Runup, SpeedStepsHoldEachSpeedAndTheTrackedAmplitudeIsSteady) {
+  SimRig rig = pid_rig();
+  const auto m = model::assemble(rig.backend.rotor);
+  rig.backend.plant.unbalance.push_back({m.disk_nodes.front(), 1e-5, 0.0});
+  RunupConfig c;
+  c.max_rpm = 3000;
+  c.speed_steps_rpm = {1500, 3000};
+  c.step_dwell_s = 1.5;
+  c.accel_rpm_s = 3000;
+  c.low_speed_rpm = 900;
+  const auto r = run_runup(rig, c);
+  std::vector<double> held;
+  for (const auto& row : r.rows)
+    if (std::abs(row.speed_rpm - 3000) < 0.01 && row.t_s > r.rig_time_s - 1.0) held.push_back(row.planes[1].amp_m);
+  ASSERT_GE(held.size(), 5u);
+  const auto [lo, hi] = std::minmax_element(held.begin(), held.end());
+  EXPECT_LT(*hi - *lo, 0.01 * *hi);
+  // Orbit snapshots: raw samples of whole blocks at the three planes.
+  ASSERT_FALSE(r.orbits.empty());
+  for (const auto& o : r.orbits) EXPECT_FALSE(o.x_m[1].empty()) << o.label;
+  c.speed_steps_rpm = {1500, 3500};
+  EXPECT_THROW(run_runup(rig, c), ConfigError);  // above max_rpm
+}
+
+}  // namespace
+}  // namespace amb::campaign
