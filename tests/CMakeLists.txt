@@ -68,6 +68,10 @@ if(Python3_FOUND)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_crash_test.py
             --ambd $<TARGET_FILE:ambd> --loops 20)
   set_tests_properties(daemon.crash_safety PROPERTIES LABELS integration TIMEOUT 300)
+  add_test(NAME daemon.live_campaigns
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_live_campaign_test.py
+            --ambd $<TARGET_FILE:ambd>)
+  set_tests_properties(daemon.live_campaigns PROPERTIES LABELS integration TIMEOUT 300)
   # The lab script's Table 3 equals the CLI's end-to-end command's (issue: ship it).
   add_test(NAME examples.lab_script
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/lab_script_test.py

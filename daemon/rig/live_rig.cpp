@@ -68,6 +68,7 @@ void LiveRig::start(const codec::ControllerFile& safe_file, std::uint32_t safe_i
   loop::LoopConfig lc;
   lc.period_ns = static_cast<std::int64_t>(std::llround(design::rotor::paper_rig_loop().ts_s * 1e9));
   lc.watchdog_overruns = options_.watchdog_overruns;
+  lc.excitation_table_capacity = 16384;  // multisine periods for live FRF campaigns
   rig_.configure(lc, *backend_, codec::rt_controller(safe, safe_id));
   {
     std::lock_guard lock(mutex_);
@@ -103,6 +104,11 @@ void LiveRig::consume() {
   while (!stop_.load(std::memory_order_relaxed)) {
     std::size_t total = 0;
     while (std::size_t n = rig_.telemetry().pop_bulk(buf.data(), buf.size())) {
+      {
+        std::lock_guard tap_lock(tap_mutex_);
+        if (tap_)
+          for (std::size_t i = 0; i < n; ++i) tap_->push(buf[i]);
+      }
       hub_.publish_frames(buf.data(), n);
       speed_rad_s_.store(buf[n - 1].speed_rad_s, std::memory_order_relaxed);
       total += n;
@@ -128,6 +134,23 @@ void LiveRig::publish_state_if_changed(bool force) {
   if (!force && key == last_published_) return;
   last_published_ = key;
   hub_.publish_event({{"type", "rig_state"}, {"state", std::move(s)}});
+}
+
+void LiveRig::set_tap(std::shared_ptr<bridge::SpscRing<loop::TelemetryFrame>> tap) {
+  std::lock_guard lock(tap_mutex_);
+  tap_ = std::move(tap);
+}
+
+void LiveRig::campaign_command(double speed_command_rad_s, const loop::Excitation& excitation) {
+  std::lock_guard lock(mutex_);
+  cmd_.speed_command_rad_s = speed_command_rad_s;
+  cmd_.excitation = excitation;
+  rig_.command(cmd_);
+}
+
+loop::LoopCommand LiveRig::command() const {
+  std::lock_guard lock(mutex_);
+  return cmd_;
 }
 
 void LiveRig::levitate(bool on) {

@@ -24,9 +24,11 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <span>
 #include <thread>
 
 #include "daemon/stream/hub.hpp"
+#include "rt/bridge/spsc_ring.hpp"
 #include "rt/loop/loop.hpp"
 #include "rt/tools/codec/design_commands.hpp"
 
@@ -80,6 +82,20 @@ class LiveRig {
 
   [[nodiscard]] const loop::LoopStats& stats() const noexcept { return stats_; }
 
+  // ---- for a campaign on the live rig (daemon/rig/live_driver.hpp) ----
+  /// Every telemetry frame from now on is copied into `tap` as well (by the
+  /// consumer thread; the campaign thread pops). nullptr closes the tap.
+  void set_tap(std::shared_ptr<bridge::SpscRing<loop::TelemetryFrame>> tap);
+  /// The speed set-point and the excitation of the loop command, levitation
+  /// and fault requests unchanged.
+  void campaign_command(double speed_command_rad_s, const loop::Excitation& excitation);
+  [[nodiscard]] loop::LoopCommand command() const;
+  [[nodiscard]] loop::LoopStatus status() const noexcept { return rig_.status(); }
+  std::span<double> excitation_table(int slot) noexcept { return rig_.excitation_table(slot); }
+  [[nodiscard]] int excitation_slot_in_use() const noexcept { return rig_.excitation_slot_in_use(); }
+  [[nodiscard]] double period_s() const noexcept { return rig_.config().period_s(); }
+  [[nodiscard]] double amplifier_limit_A() const noexcept { return rig_.config().amplifier_limit_A; }
+
  private:
   void consume();
   void publish_state_if_changed(bool force);
@@ -100,6 +116,8 @@ class LiveRig {
   bool policy_ready_ = false;
 
   std::atomic<double> speed_rad_s_{0.0};
+  std::mutex tap_mutex_;  // consumer thread and set_tap only (never the loop thread)
+  std::shared_ptr<bridge::SpscRing<loop::TelemetryFrame>> tap_;
   nlohmann::json last_published_;  // consumer thread only
 };
 

@@ -6,6 +6,7 @@
 
 #include "daemon/api/http_types.hpp"
 #include "daemon/api/limits.hpp"
+#include "daemon/rig/live_driver.hpp"
 #include "rt/core/error.hpp"
 #include "rt/tools/codec/schema.hpp"
 
@@ -107,16 +108,24 @@ json RunManager::start(const json& body) {
     for (const auto& k : kinds_) names += (names.empty() ? "" : ", ") + k.name;
     throw ApiError(422, "Unknown run kind", "unknown kind '" + kind_name + "'; known: " + names, "/kind");
   }
-  // The codec's rig-time campaigns (frf, runup, step-test, paper, rig) run on
-  // a simulated rig of their own (as fast as possible); on hardware they
-  // would have to drive the live loop in real time, which is not wired yet.
-  // Refuse rather than simulate while the operator thinks the rig is measured.
-  if (kind->needs_rig && !kind->daemon_kind && rig_ != nullptr && rig_->backend() != "sim")
-    throw ApiError(409, "Not on hardware yet",
-                   "run kind '" + kind_name + "' runs on the simulated rig only; this daemon drives the '" +
-                       rig_->backend() + "' backend (use kind 'record' to record the live rig)",
-                   "/kind");
   json params = body.value("params", json::object());
+  // On hardware, the frf and runup campaigns run live on the loop (the same
+  // campaign code that runs on a private simulated rig in simulation); the
+  // other rig-time kinds only simulate, and are refused rather than run while
+  // the operator believes the rig is being measured.
+  if (kind->needs_rig && !kind->daemon_kind && rig_ != nullptr && rig_->backend() != "sim") {
+    if (kind_name == "frf" || kind_name == "runup") {
+      if (params.contains("live") && !params.at("live").get<bool>())
+        throw ApiError(422, "Invalid input", "on the '" + rig_->backend() + "' backend campaigns run live", "/params/live");
+      params["live"] = true;
+    } else {
+      throw ApiError(409, "Not on hardware",
+                     "run kind '" + kind_name + "' runs on a simulated rig only; this daemon drives the '" +
+                         rig_->backend() + "' backend (frf and runup run live; 'record' records the rig)",
+                     "/kind");
+    }
+  }
+  const bool live = params.value("live", false);
   json provenance = {{"software", {{"name", "ambd"}, {"version", options_.version}}},
                      {"kind", kind_name},
                      {"host", hostname()},
@@ -159,12 +168,17 @@ json RunManager::start(const json& body) {
       schema_has_property(kind->schema, "preset"))
     params["preset"] = "paper-rig";
   // Rig-time runs play the daemon's simulated rig unless they bring their own.
-  if (kind->needs_rig && !params.contains("rig") && !options_.sim_rig.empty() &&
+  if (kind->needs_rig && !live && !params.contains("rig") && !options_.sim_rig.empty() &&
       schema_has_property(kind->schema, "rig"))
     params["rig"] = options_.sim_rig;
   codec::validate_schema(kind->schema, params, "/params");
   if (kind->needs_rig) check_speed_limits(params, "/params", kRigSpeedLimitRpm);
   provenance["params_hash"] = hash_hex(params.dump());
+  // What the run really got beyond its request: the rig it ran on.
+  if (kind->needs_rig) {
+    provenance["rig"] = live ? json{{"live", true}, {"backend", rig_ != nullptr ? rig_->backend() : "none"}}
+                             : json{{"live", false}, {"simulated", params.value("rig", json::object())}};
+  }
   nr.provenance = provenance;
 
   auto run = std::make_shared<Active>();
@@ -252,7 +266,15 @@ void RunManager::execute(const std::shared_ptr<Active>& run) {
     ctx.progress = [this, r = run.get()](double done, double total) { on_progress(*r, done, total); };
     ctx.point = [this, r = run.get()](const json& row) { on_point(*r, row); };
     ctx.abort = &run->abort;
+    // A live campaign drives the daemon's own loop (tap + commands) for as
+    // long as the run function runs; the driver switches its excitation off.
+    std::unique_ptr<LiveRigDriver> live;
+    if (run->params.is_object() && run->params.value("live", false) && rig_ != nullptr) {
+      live = std::make_unique<LiveRigDriver>(*rig_);
+      ctx.rig = live.get();
+    }
     json result = run->kind->run(run->params, ctx, run->id);
+    live.reset();
     if (run->abort) throw codec::RunAborted();
     on_progress(*run, run->total > 0 ? run->total : 1, run->total > 0 ? run->total : 1);
     finalize(*run, "completed", std::move(result), std::nullopt);
@@ -262,6 +284,8 @@ void RunManager::execute(const std::shared_ptr<Active>& run) {
     finalize(*run, "failed", std::nullopt, json{{"detail", e.detail()}, {"pointer", e.field()}, {"type", "config"}});
   } catch (const NumericError& e) {
     finalize(*run, "failed", std::nullopt, json{{"detail", e.what()}, {"type", "numeric"}});
+  } catch (const campaign::RigFault& e) {
+    finalize(*run, "failed", std::nullopt, json{{"detail", e.what()}, {"type", "rig_fault"}});
   } catch (const std::exception& e) {
     finalize(*run, "failed", std::nullopt, json{{"detail", e.what()}, {"type", "internal"}});
   }

@@ -45,13 +45,13 @@ struct PointMeasurement {
 
 loop::Excitation off() { return loop::Excitation{}; }
 
-void excite(RigSession& s, const loop::Excitation& e) {
+void excite(RigDriver& s, const loop::Excitation& e) {
   loop::LoopCommand c = s.last_command();
   c.excitation = e;
   s.command(c);
 }
 
-FrfPoint stepped_sine_point(RigSession& s, const FrfCampaignConfig& c, int index) {
+FrfPoint stepped_sine_point(RigDriver& s, const FrfCampaignConfig& c, int index) {
   const double f = c.frequencies_hz[static_cast<size_t>(index)];
   s.restart(point_seed(c.seed, index));
   const std::int64_t t0 = s.tick();
@@ -134,12 +134,12 @@ MultisinePlan plan_multisine(const FrfCampaignConfig& c, double ts) {
   return plan;
 }
 
-std::vector<FrfPoint> multisine_record(RigSession& s, const FrfCampaignConfig& c, const MultisinePlan& plan,
+std::vector<FrfPoint> multisine_record(RigDriver& s, const FrfCampaignConfig& c, const MultisinePlan& plan,
                                        int record) {
   const auto& bins = plan.record_bins[static_cast<size_t>(record)];
   const ident::Multisine ms = ident::schroeder_multisine(plan.period, bins);
   s.restart(point_seed(c.seed, record));
-  auto table = s.loop().excitation_table(0);
+  auto table = s.excitation_table(0);
   if (table.size() < static_cast<size_t>(plan.period)) throw ConfigError("/record_samples", "excitation table too small");
   std::copy(ms.table.begin(), ms.table.end(), table.begin());
   const std::int64_t t0 = s.tick();
@@ -287,6 +287,36 @@ FrfCampaignResult run_frf_campaign(const SimRig& rig_in, const FrfCampaignConfig
     for (size_t i = 0; i < collected.size(); ++i) on_point(collected[i], static_cast<int>(i + 1), total_points);
   out.points = std::move(collected);
   out.rig_time_s = static_cast<double>(out.ticks) * rig.loop.period_s();
+  return out;
+}
+
+FrfCampaignResult run_frf_campaign_on(RigDriver& rig, const FrfCampaignConfig& c,
+                                      const std::function<void(const FrfPoint&, int, int)>& on_point,
+                                      const std::atomic<bool>* abort) {
+  validate(c, rig.ts_s(), rig.amplifier_limit_A());
+  const bool multisine = c.method == FrfCampaignConfig::Method::kMultisine;
+  MultisinePlan plan;
+  if (multisine) plan = plan_multisine(c, rig.ts_s());
+  FrfCampaignResult out;
+  out.threads = 1;
+  const int items = multisine ? static_cast<int>(plan.record_bins.size()) : static_cast<int>(c.frequencies_hz.size());
+  const int total_points = multisine ? static_cast<int>(plan.point_frequency_hz.size()) : items;
+  int done = 0;
+  for (int i = 0; i < items; ++i) {
+    if (abort != nullptr && abort->load()) throw CampaignAborted();
+    const std::int64_t t0 = rig.tick();
+    std::vector<FrfPoint> pts = multisine ? multisine_record(rig, c, plan, i) : std::vector<FrfPoint>{stepped_sine_point(rig, c, i)};
+    if (multisine) std::sort(pts.begin(), pts.end(), [](const FrfPoint& a, const FrfPoint& b) { return a.index < b.index; });
+    // Between points a live rig keeps running: pause before the next one.
+    if (c.pause_samples > 0 && i + 1 < items) rig.run(c.pause_samples, [](const loop::TelemetryFrame&) {});
+    out.ticks += rig.tick() - t0;
+    for (auto& p : pts) {
+      out.points.push_back(std::move(p));
+      if (on_point) on_point(out.points.back(), ++done, total_points);
+    }
+  }
+  std::sort(out.points.begin(), out.points.end(), [](const FrfPoint& a, const FrfPoint& b) { return a.index < b.index; });
+  out.rig_time_s = static_cast<double>(out.ticks) * rig.ts_s();
   return out;
 }
 

@@ -85,6 +85,14 @@ FrfCampaignResult run_frf_campaign(const SimRig& rig, const FrfCampaignConfig& c
                                    const std::function<void(const FrfPoint&, int done, int total)>& on_point = {},
                                    const std::atomic<bool>* abort = nullptr);
 
+/// The same campaign on one rig driver, point after point (a live rig in
+/// real time: daemon/rig/live_driver.hpp). Points are not restarted from an
+/// equilibrium (a live rig cannot be reset): a pause of pause_samples
+/// separates them, as it separates the experiments.
+FrfCampaignResult run_frf_campaign_on(RigDriver& rig, const FrfCampaignConfig& config,
+                                      const std::function<void(const FrfPoint&, int done, int total)>& on_point = {},
+                                      const std::atomic<bool>* abort = nullptr);
+
 /// The measured FRF as validation input.
 ident::FrfData to_frf_data(const std::vector<FrfPoint>& points);
 

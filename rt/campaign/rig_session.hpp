@@ -20,16 +20,11 @@
 #include <stdexcept>
 #include <vector>
 
+#include "rt/campaign/rig_driver.hpp"
 #include "rt/io/sim_backend.hpp"
 #include "rt/loop/loop.hpp"
 
 namespace amb::campaign {
-
-/// The rig stopped with a latched fault during a campaign (touchdown, over-
-/// current, ...): the campaign's result would not mean anything.
-struct RigFault : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 using ControllerFactory = std::function<std::unique_ptr<control::Controller>()>;
 
@@ -41,7 +36,7 @@ struct SimRig {
   ControllerFactory controller;       ///< optional: offered on top (PID + LQG), taken at tick 0
 };
 
-class RigSession {
+class RigSession final : public RigDriver {
  public:
   /// Builds the backend (the speed table: the expensive part) and the loop,
   /// and levitates (the state restart() gives, with the configured seed).
@@ -50,18 +45,22 @@ class RigSession {
   /// Rig at rest in its equilibrium at tick 0, controllers fresh, noise from
   /// `noise_seed`, levitate commanded (speed command zero). Linear engine
   /// only (a nonlinear rig is built anew instead).
-  void restart(std::uint64_t noise_seed);
+  void restart(std::uint64_t noise_seed) override;
 
   /// Newest-wins command, taken at the next tick.
-  void command(const loop::LoopCommand& c) { loop_->command(c); command_ = c; }
-  [[nodiscard]] const loop::LoopCommand& last_command() const noexcept { return command_; }
+  void command(const loop::LoopCommand& c) override { loop_->command(c); command_ = c; }
+  [[nodiscard]] const loop::LoopCommand& last_command() const noexcept override { return command_; }
 
   /// Runs n ticks and hands every telemetry frame to `sink` in tick order.
   /// Throws RigFault when the loop latched a fault (after draining).
-  void run(std::int64_t n_ticks, const std::function<void(const loop::TelemetryFrame&)>& sink);
+  void run(std::int64_t n_ticks, const std::function<void(const loop::TelemetryFrame&)>& sink) override;
 
-  [[nodiscard]] std::int64_t tick() const noexcept { return next_tick_; }
-  [[nodiscard]] double ts_s() const noexcept { return rig_.loop.period_s(); }
+  [[nodiscard]] std::int64_t tick() const noexcept override { return next_tick_; }
+  [[nodiscard]] double ts_s() const noexcept override { return rig_.loop.period_s(); }
+  std::span<double> excitation_table(int slot) override { return loop_->excitation_table(slot); }
+  /// The drive follows the speed command at SimBackendConfig::speed's limit.
+  [[nodiscard]] bool drive_ramps() const noexcept override { return true; }
+  [[nodiscard]] double amplifier_limit_A() const noexcept override { return rig_.loop.amplifier_limit_A; }
   [[nodiscard]] io::SimBackend& backend() noexcept { return *backend_; }
   [[nodiscard]] loop::RigLoop& loop() noexcept { return *loop_; }
   [[nodiscard]] const loop::LoopStats& stats() const noexcept { return stats_; }

@@ -134,7 +134,14 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
   rig.backend.speed.max_accel_rad_s2 = c.accel_rpm_s * kRpm;
   if (rig.backend.plant.max_speed_rpm < c.max_rpm) rig.backend.plant.max_speed_rpm = c.max_rpm + 2 * rig.backend.plant.speed_resolution_rpm;
   RigSession s(rig);
+  return run_runup_on(s, c, on_row, abort);
+}
+
+RunupResult run_runup_on(RigDriver& s, const RunupConfig& c, const std::function<void(const RunupRow&)>& on_row,
+                         const std::atomic<bool>* abort) {
+  validate(c);
   const double ts = s.ts_s();
+  const std::int64_t first_tick = s.tick();
   RunupResult out;
 
   // Tracking state.
@@ -179,10 +186,14 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
     }
     if (on_row) on_row(out.rows.back());
   };
+  std::uint64_t prev_tick = 0;
   auto sink = [&](const loop::TelemetryFrame& f) {
-    if (!first_frame) theta += 0.5 * (prev_speed + f.speed_rad_s) * ts;
+    // Trapezoid over the ticks since the previous frame (more than one when a
+    // live loop skipped ticks after an overrun).
+    if (!first_frame) theta += 0.5 * (prev_speed + f.speed_rad_s) * ts * static_cast<double>(f.tick - prev_tick);
     first_frame = false;
     prev_speed = f.speed_rad_s;
+    prev_tick = f.tick;
     out.reached_rpm = std::max(out.reached_rpm, f.speed_rad_s / kRpm);
     for (int p = 0; p < 3; ++p)
       out.max_radius_m[static_cast<size_t>(p)] = std::max(out.max_radius_m[static_cast<size_t>(p)],
@@ -226,24 +237,42 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
     s.run(std::min(left, chunk), sink);
   }
   loop::LoopCommand cmd = s.last_command();
-  cmd.speed_command_rad_s = c.max_rpm * kRpm;
-  s.command(cmd);
-  auto run_for = [&](double seconds) {
-    for (std::int64_t left = static_cast<std::int64_t>(std::ceil(seconds / ts)); left > 0; left -= chunk) {
-      check_abort();
-      s.run(std::min(left, chunk), sink);
+  double set_rpm = cmd.speed_command_rad_s / kRpm;
+  // Go to `target` at accel_rpm_s and hold it `hold` seconds. A drive that
+  // ramps by itself gets the target at once; otherwise the set-point is
+  // ramped every chunk (50 ms steps of accel x 50 ms).
+  auto go_to = [&](double target, double hold) {
+    const double ramp = std::abs(target - set_rpm) / c.accel_rpm_s;
+    if (s.drive_ramps()) {
+      cmd.speed_command_rad_s = target * kRpm;
+      s.command(cmd);
+      for (std::int64_t left = static_cast<std::int64_t>(std::ceil((ramp + hold) / ts)); left > 0; left -= chunk) {
+        check_abort();
+        s.run(std::min(left, chunk), sink);
+      }
+    } else {
+      const double from = set_rpm;
+      const auto ramp_ticks = static_cast<std::int64_t>(std::ceil(ramp / ts));
+      for (std::int64_t done = 0; done < ramp_ticks; done += chunk) {
+        check_abort();
+        const double frac = std::min(1.0, static_cast<double>(done + chunk) / static_cast<double>(ramp_ticks));
+        cmd.speed_command_rad_s = (from + (target - from) * frac) * kRpm;
+        s.command(cmd);
+        s.run(std::min(chunk, ramp_ticks - done), sink);
+      }
+      cmd.speed_command_rad_s = target * kRpm;
+      s.command(cmd);
+      for (std::int64_t left = static_cast<std::int64_t>(std::ceil(hold / ts)); left > 0; left -= chunk) {
+        check_abort();
+        s.run(std::min(left, chunk), sink);
+      }
     }
+    set_rpm = target;
   };
   if (c.speed_steps_rpm.empty()) {
-    run_for(c.max_rpm / c.accel_rpm_s + c.dwell_s);
+    go_to(c.max_rpm, c.dwell_s);
   } else {
-    double from = 0;
-    for (double step : c.speed_steps_rpm) {
-      cmd.speed_command_rad_s = step * kRpm;
-      s.command(cmd);
-      run_for(std::abs(step - from) / c.accel_rpm_s + c.step_dwell_s);
-      from = step;
-    }
+    for (double step : c.speed_steps_rpm) go_to(step, c.step_dwell_s);
   }
   if (!out.rows.empty()) {
     OrbitSnapshot top = block_orbit;
@@ -252,7 +281,7 @@ RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::fun
     out.orbits.push_back(max_orbit);
     out.orbits.push_back(top);
   }
-  out.ticks = s.tick();
+  out.ticks = s.tick() - first_tick;
   out.rig_time_s = static_cast<double>(out.ticks) * ts;
   out.table3 = table3(out.rows, c, &out.peaks);
   for (int p = 0; p < 3; ++p) {

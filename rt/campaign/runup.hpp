@@ -112,6 +112,12 @@ RunupResult run_runup(const SimRig& rig, const RunupConfig& config,
                       const std::function<void(const RunupRow&)>& on_row = {},
                       const std::atomic<bool>* abort = nullptr);
 
+/// The same run-up on a rig driver (the live rig in real time): it spins
+/// from the current speed set-point; the unbalance is the rig's own.
+RunupResult run_runup_on(RigDriver& rig, const RunupConfig& config,
+                         const std::function<void(const RunupRow&)>& on_row = {},
+                         const std::atomic<bool>* abort = nullptr);
+
 /// Table 3 from rows (also used to recompute it from stored rows).
 /// With `resonance_rpm` (e.g. the baseline run's resonances) the values are
 /// taken around those speeds instead of this run's own peaks.

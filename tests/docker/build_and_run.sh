@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Builds docker/Dockerfile with podman (no Docker engine here) and runs the
 # image's headless entry point -- the paper end to end on a short FRF
-# campaign -- inside the image (podman image mount + chroot, since podman run
-# fails on these machines: rlimits). DESIGN.md section 6.
+# campaign -- inside the image (podman mount + chroot, since podman run
+# fails on these machines: rlimits). DESIGN.md section 6, with a container
+# mount instead of an image mount (the latter is read-only).
 # Needs root; installs podman and debootstrap. Prints the build and run times.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -19,8 +20,11 @@ fi
 t0=$(date +%s)
 "${PODMAN[@]}" build --isolation=chroot --build-arg BASE=localhost/debian:bookworm -t localhost/amb-sim -f docker/Dockerfile .
 t1=$(date +%s)
-mnt=$("${PODMAN[@]}" image mount localhost/amb-sim)
-trap '"${PODMAN[@]}" image unmount localhost/amb-sim >/dev/null || true' EXIT
+# A container's mount is writable (an image mount is not): the job file and
+# the result go there.
+cid=$("${PODMAN[@]}" create localhost/amb-sim)
+mnt=$("${PODMAN[@]}" mount "$cid")
+trap '"${PODMAN[@]}" umount "$cid" >/dev/null || true; "${PODMAN[@]}" rm "$cid" >/dev/null || true' EXIT
 mkdir -p "$mnt/job" "$mnt/data"
 cat > "$mnt/job/paper.json" <<'JSON'
 {"kind": "paper", "params": {"frf": {"frequencies": {"start_hz": 0.9, "stop_hz": 721, "count": 40}}}}

@@ -166,6 +166,9 @@ json point_json(const campaign::FrfPoint& p) {
           {"max_abs_y_um", p.max_abs_y_m * 1e6}};
 }
 
+json frf_result_json(const campaign::FrfCampaignResult& res, const campaign::FrfCampaignConfig& c, const json& req,
+                     const io::SimBackendConfig& nominal);
+
 json frf_campaign_json(const json& req, const RunContext& ctx, const campaign::SimRig& rig,
                        const io::SimBackendConfig& nominal) {
   campaign::FrfCampaignConfig c = frf_config(req);
@@ -182,6 +185,14 @@ json frf_campaign_json(const json& req, const RunContext& ctx, const campaign::S
   } catch (const campaign::CampaignAborted&) {
     throw RunAborted();
   }
+  json out = frf_result_json(res, c, req, nominal);
+  out["elapsed_s"] = seconds_since(t0);
+  out["rig"] = rig_truth_json(rig);
+  return out;
+}
+
+json frf_result_json(const campaign::FrfCampaignResult& res, const campaign::FrfCampaignConfig& c, const json& req,
+                     const io::SimBackendConfig& nominal) {
   json out;
   json f = json::array(), coh = json::array(), se = json::array(), maxy = json::array();
   std::vector<CMat> g;
@@ -208,8 +219,6 @@ json frf_campaign_json(const json& req, const RunContext& ctx, const campaign::S
   out["ticks"] = res.ticks;
   out["rig_time_s"] = res.rig_time_s;
   out["threads"] = res.threads;
-  out["elapsed_s"] = seconds_since(t0);
-  out["rig"] = rig_truth_json(rig);
   if (req.value("include_nominal_model", true)) out["model"] = {{"nominal", frf_json(campaign::rig_model_frf(nominal, freqs))}};
   return out;
 }
@@ -401,8 +410,41 @@ campaign::SimRig request_sim_rig(const json& req) {
   return sim_rig(campaign_rotor(req), req.value("rig", json::object()), request_controller(req));
 }
 
+namespace {
+
+/// A live campaign runs on the daemon's rig as it is: refuse what only a
+/// private simulated rig can honour.
+void check_live(const json& req, const RunContext& ctx) {
+  if (ctx.rig == nullptr) throw ConfigError("/live", "only ambd has a live rig; the CLI simulates its own");
+  if (req.contains("controller"))
+    throw ConfigError("/controller", "a live campaign uses the rig's active controller: activate it first");
+  if (req.contains("unbalance_kg_m")) throw ConfigError("/unbalance_kg_m", "the live rig has its own unbalance");
+}
+
+}  // namespace
+
 json run_frf(const json& req, const RunContext& ctx) {
   validate_schema("frf_request", req);
+  if (req.value("live", false)) {
+    check_live(req, ctx);
+    const auto rotor = campaign_rotor(req);
+    campaign::FrfCampaignConfig c = frf_config(req);
+    const auto t0 = std::chrono::steady_clock::now();
+    ctx.report(0, static_cast<double>(c.frequencies_hz.size()));
+    campaign::FrfCampaignResult res;
+    try {
+      res = campaign::run_frf_campaign_on(*ctx.rig, c, [&](const campaign::FrfPoint& p, int done, int total) {
+        ctx.emit(point_json(p));
+        ctx.report(done, total);
+      }, ctx.abort);
+    } catch (const campaign::CampaignAborted&) {
+      throw RunAborted();
+    }
+    json out = frf_result_json(res, c, req, paper_rig_sim_config(rotor));
+    out["elapsed_s"] = seconds_since(t0);
+    out["rig"] = "live";
+    return out;
+  }
   const auto rotor = campaign_rotor(req);
   const auto rig = sim_rig(rotor, req.value("rig", json::object()), request_controller(req));
   return frf_campaign_json(req, ctx, rig, paper_rig_sim_config(rotor));
@@ -461,6 +503,32 @@ json run_validation(const json& req, const RunContext& ctx) {
 
 json run_runup(const json& req, const RunContext& ctx) {
   validate_schema("runup_request", req);
+  if (req.value("live", false)) {
+    check_live(req, ctx);
+    const campaign::RunupConfig c = runup_config(req);
+    campaign::validate(c);
+    const auto t0 = std::chrono::steady_clock::now();
+    campaign::RunupResult r;
+    try {
+      r = campaign::run_runup_on(*ctx.rig, c, [&](const campaign::RunupRow& row) {
+        ctx.emit(row_json(row));
+        ctx.report(row.speed_rpm, c.max_rpm);
+      }, ctx.abort);
+    } catch (const campaign::CampaignAborted&) {
+      throw RunAborted();
+    }
+    if (req.contains("table3_at_rpm")) {
+      const auto at = req.at("table3_at_rpm").get<std::vector<double>>();
+      r.table3 = campaign::table3(r.rows, c, nullptr, &at);
+    }
+    json out = runup_json(r);
+    out["accel_rpm_s"] = c.accel_rpm_s;
+    out["max_rpm"] = c.max_rpm;
+    out["low_speed_rpm"] = c.low_speed_rpm;
+    out["elapsed_s"] = seconds_since(t0);
+    out["rig"] = "live";
+    return out;
+  }
   const auto rotor = campaign_rotor(req);
   return runup_campaign_json(req, ctx, sim_rig(rotor, req.value("rig", json::object()), request_controller(req)), rotor);
 }

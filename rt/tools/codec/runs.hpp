@@ -16,7 +16,10 @@
 //    a revolution block); the daemon stores each row in its own transaction
 //    so a crash loses at most the point in flight;
 //  - abort: polled between points; when set the function stops and throws
-//    RunAborted (what was reported through point() stays valid).
+//    RunAborted (what was reported through point() stays valid);
+//  - rig: the daemon's live rig (a campaign::RigDriver running in real time
+//    on the simulated rig or on hardware), for campaigns asked to run "live";
+//    null in the CLI, whose campaigns always simulate their own rig.
 // Bad parameters throw ConfigError (JSON pointer into the request) before any
 // rig time is spent; solver failures throw NumericError.
 #pragma once
@@ -29,6 +32,8 @@
 #include <string_view>
 #include <vector>
 
+#include "rt/campaign/rig_driver.hpp"
+
 namespace amb::codec {
 
 struct RunAborted : std::runtime_error {
@@ -39,6 +44,7 @@ struct RunContext {
   std::function<void(double done, double total)> progress;  ///< may be empty
   std::function<void(const nlohmann::json& row)> point;     ///< may be empty
   const std::atomic<bool>* abort = nullptr;                 ///< may be null
+  campaign::RigDriver* rig = nullptr;                       ///< the live rig, may be null
 
   void report(double done, double total) const {
     if (progress) progress(done, total);

@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Campaigns on ambd's live rig (params.live): the FRF campaign and the
+run-up code that runs on a private simulated rig as fast as possible, here
+driving the daemon's own real-time loop (the path hardware takes).
+
+Checks: a live campaign refuses to run unless the rig is levitated; a live
+FRF campaign (3 frequencies, short records, ~4 s of real time) completes and
+agrees with the same campaign run privately on the same simulated rig within
+what the two noise realisations allow (in-plane |G| within 15 % where the
+coherence is high); a live run-up reaches its speed with rows on the way; a
+controller cannot be given to a live campaign; and the excitation is off
+again afterwards (the rig stays levitated, no fault)."""
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(__file__))
+from ambd_client import Daemon  # noqa: E402
+
+FRF = {"frequencies_hz": [20, 80, 300], "record_samples": 3000, "discard_samples": 1000, "pause_samples": 500}
+
+
+def wait(d, run_id, timeout=120):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        _, _, r = d.http("GET", f"/api/v1/runs/{run_id}")
+        if r["state"] in ("completed", "failed", "aborted", "interrupted"):
+            return r
+        time.sleep(0.1)
+    raise AssertionError(f"run {run_id} did not finish: {r}")
+
+
+def start(d, body):
+    st, _, r = d.http("POST", "/api/v1/runs", body)
+    assert st == 202, (st, r)
+    return wait(d, r["id"])
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--ambd", required=True)
+    a = ap.parse_args()
+    failures = []
+
+    def check(cond, what):
+        print(("ok   " if cond else "FAIL ") + what)
+        if not cond:
+            failures.append(what)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        d = Daemon(a.ambd, os.path.join(tmp, "live.sqlite"))
+        try:
+            r = start(d, {"kind": "frf", "params": dict(FRF, live=True)})
+            check(r["state"] == "failed" and "not levitated" in r["error"]["detail"], "live campaign refused on a rig at rest")
+            st, _, _ = d.http("POST", "/api/v1/rig/commands", {"command": "levitate"})
+            check(st == 200, "levitate")
+            time.sleep(0.5)
+            st, _, p = d.http("POST", "/api/v1/runs", {"kind": "runup", "controller_id": 1, "params": {"live": True}})
+            r = wait(d, p["id"]) if st == 202 else {"state": "refused"}
+            check(r["state"] in ("failed", "refused") and "/controller" in str(r), "live campaign refuses a controller")
+            live = start(d, {"kind": "frf", "params": dict(FRF, live=True)})
+            check(live["state"] == "completed", f"live FRF completed ({live.get('error')})")
+            check(live["provenance"]["rig"]["live"] is True, "provenance says live")
+            sim = start(d, {"kind": "frf", "params": dict(FRF)})
+            check(sim["state"] == "completed", "private simulated FRF completed")
+            _, _, lr = d.http("GET", f"/api/v1/runs/{live['id']}/result")
+            _, _, sr = d.http("GET", f"/api/v1/runs/{sim['id']}/result")
+            check(lr["rig"] == "live" and 3.0 < lr["rig_time_s"] < 6.0, f"live FRF ran in real time ({lr['rig_time_s']:.2f} s of rig time, {lr['elapsed_s']:.2f} s wall)")
+            worst = 0.0
+            for k in range(3):
+                for i in range(4):
+                    if lr["coherence"][k][i][i] < 0.9 or sr["coherence"][k][i][i] < 0.9:
+                        continue
+                    gl = complex(lr["G_re"][k][i][i], lr["G_im"][k][i][i])
+                    gs = complex(sr["G_re"][k][i][i], sr["G_im"][k][i][i])
+                    worst = max(worst, abs(gl - gs) / abs(gs))
+            check(0 < worst < 0.15, f"live and private FRF agree (worst in-plane relative difference {worst:.3f})")
+            ru = start(d, {"kind": "runup", "params": {"live": True, "max_rpm": 2000, "accel_rpm_s": 2000,
+                                                       "settle_s": 0.2, "dwell_s": 0.2}})
+            check(ru["state"] == "completed", f"live run-up completed ({ru.get('error')})")
+            _, _, rr = d.http("GET", f"/api/v1/runs/{ru['id']}/result")
+            check(abs(rr["reached_rpm"] - 2000) < 1 and len(rr["speeds_rpm"]) > 10, f"live run-up reached 2000 rpm with {len(rr['speeds_rpm'])} rows")
+            _, _, rig = d.http("GET", "/api/v1/rig")
+            check(rig["lifecycle"] == "levitated" and rig["fault"] == "none", "rig levitated, no fault after the live campaigns")
+        finally:
+            d.stop()
+    print("FAILED: %d" % len(failures) if failures else "all passed")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
