@@ -175,9 +175,9 @@ json RunManager::start(const json& body) {
   if (kind->needs_rig) check_speed_limits(params, "/params", kRigSpeedLimitRpm);
   provenance["params_hash"] = hash_hex(params.dump());
   // What the run really got beyond its request: the rig it ran on.
-  if (kind->needs_rig) {
-    provenance["rig"] = live ? json{{"live", true}, {"backend", rig_ != nullptr ? rig_->backend() : "none"}}
-                             : json{{"live", false}, {"simulated", params.value("rig", json::object())}};
+  if (kind->needs_rig && provenance["rig"].is_object()) {
+    provenance["rig"]["live"] = live;
+    if (!live) provenance["rig"]["simulated"] = params.value("rig", json::object());
   }
   nr.provenance = provenance;
 
