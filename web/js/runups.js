@@ -49,15 +49,18 @@ export class RunupPanel {
 
   async start() {
     const f = $('runup-form');
+    const live = f.live && f.live.checked;
     const params = {
       max_rpm: Number(f.max_rpm.value),
       accel_rpm_s: Number(f.accel_rpm_s.value),
-      unbalance_kg_m: Number(f.unbalance_kg_m.value),
     };
+    // A live run-up uses the rig's own controller and unbalance (docs/API.md).
+    if (live) params.live = true;
+    else params.unbalance_kg_m = Number(f.unbalance_kg_m.value);
     // the controller goes as the run's top-level controller_id (schema/api_run_start.schema.json); the
     // daemon inlines its file as params.controller
     const body = { kind: 'runup', params };
-    if (f.controller_id.value) body.controller_id = Number(f.controller_id.value);
+    if (!live && f.controller_id.value) body.controller_id = Number(f.controller_id.value);
     let id;
     try { id = await startRun(body, $('runup-progress')); } catch { return; }
     this.beginWatch(id, params);

@@ -26,14 +26,20 @@ SimRig pid_rig() {
   return r;
 }
 
+// The PID rig with 1e-5 kg m of unbalance at the disk.
+SimRig unbalanced_pid_rig() {
+  SimRig rig = pid_rig();
+  const auto m = model::assemble(rig.backend.rotor);
+  rig.backend.plant.unbalance.push_back({m.disk_nodes.front(), 1e-5, 0.0});
+  return rig;
+}
+
 // The PID's closed-loop Campbell diagram (rt/design/rotor, campbell-cl) puts
 // the first forward critical speed at 4723 rpm; a 1,000 rpm/s run-up through
 // it must peak there. 3 % covers the sweep's lag (the response peaks a little
 // after the critical when sweeping up) and the 2 % block resolution.
 TEST(Runup, FirstResonanceOfThePidRunupIsTheClosedLoopCriticalSpeed) {
-  SimRig rig = pid_rig();
-  const auto m = model::assemble(rig.backend.rotor);
-  rig.backend.plant.unbalance.push_back({m.disk_nodes.front(), 1e-5, 0.0});
+  const SimRig rig = unbalanced_pid_rig();
   RunupConfig c;
   c.max_rpm = 6000;
   c.accel_rpm_s = 1000;
@@ -104,9 +110,7 @@ namespace {
 // of a held step sit at that speed, and the 1x amplitude of a held speed is
 // steady (the same from block to block to 1 %, a check of the tracking).
 TEST(Runup, SpeedStepsHoldEachSpeedAndTheTrackedAmplitudeIsSteady) {
-  SimRig rig = pid_rig();
-  const auto m = model::assemble(rig.backend.rotor);
-  rig.backend.plant.unbalance.push_back({m.disk_nodes.front(), 1e-5, 0.0});
+  const SimRig rig = unbalanced_pid_rig();
   RunupConfig c;
   c.max_rpm = 3000;
   c.speed_steps_rpm = {1500, 3000};
