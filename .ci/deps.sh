@@ -8,7 +8,8 @@ PKGS=(build-essential cmake pkg-config gfortran
       libgtest-dev libgmock-dev libbenchmark-dev
       python3 clang libclang-rt-14-dev wrk   # daemon: integration tests, fuzzing, load
       chromium)                              # dashboard browser tests (with npm playwright-core)
-# Node.js runs the browser tests (node --test); Debian's when the machine has none.
+# Node.js (>= 20: playwright-core) runs the browser tests; the machine image has Node 20. Debian 12's
+# own nodejs is 18, installed here only as a last resort (tests/browser/run.sh then says why it stops).
 command -v node >/dev/null 2>&1 || PKGS+=(nodejs npm)
 missing=()
 for p in "${PKGS[@]}"; do

@@ -11,6 +11,11 @@ if [ ! -x /usr/bin/chromium ] && [ -z "${AMB_CHROMIUM:-}" ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends chromium >/dev/null \
     || { DEBIAN_FRONTEND=noninteractive $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends chromium >/dev/null; }
 fi
+node_major=$(node -p 'process.versions.node.split(".")[0]' 2>/dev/null || echo 0)
+if [ "$node_major" -lt 20 ]; then
+  echo "tests/browser: Node.js >= 20 is needed (playwright-core 1.66); found $(node --version 2>/dev/null || echo none)" >&2
+  exit 1
+fi
 # node_modules already matching the lock: nothing to fetch (offline-safe). Otherwise a clean `npm ci`,
 # from npm's cache when it can.
 installed_ok() {
