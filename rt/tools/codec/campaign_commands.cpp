@@ -32,44 +32,13 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-json cmat_part(const CMat& m, bool imag) {
-  json a = json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    json row = json::array();
-    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(imag ? m(i, j).imag() : m(i, j).real());
-    a.push_back(row);
-  }
-  return a;
-}
-
-json rmat(const Mat& m) {
-  json a = json::array();
-  for (Eigen::Index i = 0; i < m.rows(); ++i) {
-    json row = json::array();
-    for (Eigen::Index j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
-    a.push_back(row);
-  }
-  return a;
-}
-
 json frf_json(const std::vector<CMat>& g) {
   json re = json::array(), im = json::array();
   for (const auto& m : g) {
-    re.push_back(cmat_part(m, false));
-    im.push_back(cmat_part(m, true));
+    re.push_back(matrix_to_json(m.real()));
+    im.push_back(matrix_to_json(m.imag()));
   }
   return {{"G_re", re}, {"G_im", im}};
-}
-
-Mat rmat_from(const json& j, const std::string& field) {
-  const auto r = static_cast<Eigen::Index>(j.size());
-  const auto c = r > 0 ? static_cast<Eigen::Index>(j.at(0).size()) : 0;
-  Mat m(r, c);
-  for (Eigen::Index i = 0; i < r; ++i) {
-    if (static_cast<Eigen::Index>(j.at(static_cast<size_t>(i)).size()) != c) throw ConfigError(field, "ragged matrix");
-    for (Eigen::Index k = 0; k < c; ++k) m(i, k) = j.at(static_cast<size_t>(i)).at(static_cast<size_t>(k)).get<double>();
-  }
-  return m;
 }
 
 ident::FrfData frf_from_json(const json& m, const std::string& prefix) {
@@ -82,16 +51,16 @@ ident::FrfData frf_from_json(const json& m, const std::string& prefix) {
     if (m.at("G_re").size() != n || m.at("G_im").size() != n)
       throw ConfigError(prefix + "/G_re", "one matrix per frequency");
     for (size_t k = 0; k < n; ++k) {
-      const Mat re = rmat_from(m.at("G_re").at(k), prefix + "/G_re/" + std::to_string(k));
-      const Mat im = rmat_from(m.at("G_im").at(k), prefix + "/G_im/" + std::to_string(k));
+      const Mat re = matrix_from_json(m.at("G_re").at(k), prefix + "/G_re/" + std::to_string(k));
+      const Mat im = matrix_from_json(m.at("G_im").at(k), prefix + "/G_im/" + std::to_string(k));
       if (re.rows() != 4 || re.cols() != 4 || im.rows() != 4 || im.cols() != 4)
         throw ConfigError(prefix + "/G_re/" + std::to_string(k), "G is 4 x 4 (A x, A y, B x, B y)");
       CMat g(4, 4);
       g.real() = re;
       g.imag() = im;
       d.G.push_back(g);
-      if (m.contains("coherence")) d.coherence.push_back(rmat_from(m.at("coherence").at(k), prefix + "/coherence"));
-      if (m.contains("std_error")) d.std_error.push_back(rmat_from(m.at("std_error").at(k), prefix + "/std_error"));
+      if (m.contains("coherence")) d.coherence.push_back(matrix_from_json(m.at("coherence").at(k), prefix + "/coherence/" + std::to_string(k)));
+      if (m.contains("std_error")) d.std_error.push_back(matrix_from_json(m.at("std_error").at(k), prefix + "/std_error/" + std::to_string(k)));
     }
   } catch (const json::exception& e) {
     throw ConfigError(prefix, std::string("malformed measured FRF: ") + e.what());
@@ -161,8 +130,8 @@ campaign::FrfCampaignConfig frf_config(const json& req) {
 }
 
 json point_json(const campaign::FrfPoint& p) {
-  return {{"index", p.index}, {"frequency_hz", p.frequency_hz}, {"G_re", cmat_part(p.G, false)},
-          {"G_im", cmat_part(p.G, true)}, {"coherence", rmat(p.coherence)}, {"std_error", rmat(p.std_error)},
+  return {{"index", p.index}, {"frequency_hz", p.frequency_hz}, {"G_re", matrix_to_json(p.G.real())},
+          {"G_im", matrix_to_json(p.G.imag())}, {"coherence", matrix_to_json(p.coherence)}, {"std_error", matrix_to_json(p.std_error)},
           {"max_abs_y_um", p.max_abs_y_m * 1e6}};
 }
 
@@ -201,8 +170,8 @@ json frf_result_json(const campaign::FrfCampaignResult& res, const campaign::Frf
     f.push_back(p.frequency_hz);
     freqs.push_back(p.frequency_hz);
     g.push_back(p.G);
-    coh.push_back(rmat(p.coherence));
-    se.push_back(rmat(p.std_error));
+    coh.push_back(matrix_to_json(p.coherence));
+    se.push_back(matrix_to_json(p.std_error));
     maxy.push_back(p.max_abs_y_m * 1e6);
   }
   out["frequencies_hz"] = f;
