@@ -68,15 +68,24 @@ def main():
             _, _, lr = d.http("GET", f"/api/v1/runs/{live['id']}/result")
             _, _, sr = d.http("GET", f"/api/v1/runs/{sim['id']}/result")
             check(lr["rig"] == "live" and 3.0 < lr["rig_time_s"] < 6.0, f"live FRF ran in real time ({lr['rig_time_s']:.2f} s of rig time, {lr['elapsed_s']:.2f} s wall)")
+            # The two estimates differ by their noise (different realisations,
+            # 2,000 analysed samples) and, live, by ticks the loop skips when
+            # the shared machine is late. Bound: 5 combined standard errors
+            # (the campaigns' own estimate) plus 10 % for the skipped ticks (a wrong
+            # channel, sign or a missing excitation would be off by O(1)).
             worst = 0.0
+            worst_rel = 0.0
             for k in range(3):
                 for i in range(4):
                     if lr["coherence"][k][i][i] < 0.9 or sr["coherence"][k][i][i] < 0.9:
                         continue
                     gl = complex(lr["G_re"][k][i][i], lr["G_im"][k][i][i])
                     gs = complex(sr["G_re"][k][i][i], sr["G_im"][k][i][i])
-                    worst = max(worst, abs(gl - gs) / abs(gs))
-            check(0 < worst < 0.15, f"live and private FRF agree (worst in-plane relative difference {worst:.3f})")
+                    sigma = (lr["std_error"][k][i][i] ** 2 + sr["std_error"][k][i][i] ** 2) ** 0.5
+                    worst = max(worst, abs(gl - gs) / (5 * sigma + 0.10 * abs(gs)))
+                    worst_rel = max(worst_rel, abs(gl - gs) / abs(gs))
+            check(0 < worst < 1.0, f"live and private FRF agree within their noise (worst {worst:.2f} of the bound; "
+                                   f"largest relative difference {worst_rel:.3f})")
             ru = start(d, {"kind": "runup", "params": {"live": True, "max_rpm": 2000, "accel_rpm_s": 2000,
                                                        "settle_s": 0.2, "dwell_s": 0.2}})
             check(ru["state"] == "completed", f"live run-up completed ({ru.get('error')})")
