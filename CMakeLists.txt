@@ -53,6 +53,7 @@ function(amb_module name dir)
 endfunction()
 
 add_subdirectory(rt)
+add_subdirectory(app)
 option(AMB_BUILD_DAEMON "Build the supervisory daemon ambd" ON)
 if(AMB_BUILD_DAEMON)
   add_subdirectory(daemon)

@@ -11,7 +11,8 @@ add_custom_command(OUTPUT ${_gen}/migrations.cpp
   COMMAND ${CMAKE_COMMAND} -DOUT=${_gen}/migrations.cpp -DFUNC=embedded_migrations
           "-DFILES=${_migrations_arg}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_files.cmake
   DEPENDS ${_migrations} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_files.cmake
-  COMMENT "Embedding SQL migrations")
+  COMMENT "Embedding SQL migrations"
+  VERBATIM)  # the file list is '|'-separated: without VERBATIM the shell reads a pipe
 add_custom_command(OUTPUT ${_gen}/openapi.cpp
   COMMAND ${CMAKE_COMMAND} -DOUT=${_gen}/openapi.cpp -DFUNC=embedded_openapi
           -DFILES=${PROJECT_SOURCE_DIR}/schema/openapi.json -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_files.cmake
@@ -24,7 +25,7 @@ file(GLOB _core_srcs CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/stream/*.cpp)
 add_library(amb_daemon_core STATIC ${_core_srcs} ${_gen}/migrations.cpp ${_gen}/openapi.cpp)
 target_include_directories(amb_daemon_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(amb_daemon_core PUBLIC amb_codec SQLite::SQLite3 PkgConfig::SODIUM Threads::Threads
+target_link_libraries(amb_daemon_core PUBLIC amb_app amb_codec SQLite::SQLite3 PkgConfig::SODIUM Threads::Threads
   PRIVATE amb_warnings)
 target_compile_definitions(amb_daemon_core PUBLIC AMB_VERSION="${PROJECT_VERSION}"
   AMB_DEFAULT_WEB_DIR="${PROJECT_SOURCE_DIR}/web")

@@ -38,6 +38,7 @@ amb_unit_tests(test_io rt/io amb_io amb_test_support)
 amb_unit_tests(test_ident rt/ident amb_ident)
 amb_unit_tests(test_campaign rt/campaign amb_campaign amb_codec amb_test_support)
 amb_unit_tests(test_tools rt/tools amb_codec)
+amb_unit_tests(test_app app amb_app)
 
 # The CLI, end to end: each case runs the real binary on a JSON file.
 file(GLOB _cli_cases CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cmake)
@@ -68,6 +69,12 @@ if(Python3_FOUND)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_crash_test.py
             --ambd $<TARGET_FILE:ambd> --loops 20)
   set_tests_properties(daemon.crash_safety PROPERTIES LABELS integration TIMEOUT 300)
+  # Safe supervision of a spinning rotor (issue 12): activation on the running
+  # rig, the trial window, stop, load, recovery. AMB_SAFETY_FULL=1: full counts.
+  add_test(NAME daemon.safety
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_safety_test.py
+            --ambd $<TARGET_FILE:ambd> --amb $<TARGET_FILE:amb>)
+  set_tests_properties(daemon.safety PROPERTIES LABELS integration TIMEOUT 900 RUN_SERIAL TRUE)
   add_test(NAME daemon.live_campaigns
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_live_campaign_test.py
             --ambd $<TARGET_FILE:ambd>)

@@ -15,6 +15,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -42,6 +43,11 @@ struct Response {
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;  ///< extra headers (Location, Allow, ...)
+  /// A response that is not ready yet: the server calls defer(complete) and
+  /// sends what `complete` receives, whenever it is called, from whichever
+  /// thread. The handler thread is free meanwhile (no sleeping, no polling).
+  /// Used by controller activation, whose checks run on their own thread.
+  std::function<void(std::function<void(Response)>)> defer;
 
   [[nodiscard]] std::string header(const std::string& name) const {
     for (const auto& [k, v] : headers)

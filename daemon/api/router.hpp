@@ -19,6 +19,8 @@
 #include <vector>
 
 #include "daemon/api/http_types.hpp"
+#include "daemon/rig/activation_service.hpp"
+#include "daemon/rig/event_log.hpp"
 #include "daemon/rig/live_rig.hpp"
 #include "daemon/runs/run_manager.hpp"
 #include "daemon/storage/store.hpp"
@@ -42,6 +44,8 @@ struct Services {
   LiveRig& rig;
   StreamHub& hub;
   ServiceOptions options;
+  EventLog* events = nullptr;                ///< the rig's event log (GET /events)
+  ActivationService* activation = nullptr;   ///< controller swaps and the rig profile
 };
 
 using PathParams = std::map<std::string, std::string>;

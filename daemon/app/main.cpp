@@ -7,7 +7,14 @@
 //   ambd [--bind ADDR] [--port N] [--db FILE] [--web DIR] [--auth] [--config FILE]
 //        [--campaign-threads N] [--http-threads N] [--io sim|udp --peer-port N [--peer-address A]]
 //        [--levitate] [--rt-priority P] [--rt-cpu C] [--no-lock-memory] [--watchdog-overruns N]
-//        [--sim-rig JSON] [--unbalance-kgm ME]
+//        [--sim-rig JSON] [--unbalance-kgm ME] [--rig-model FILE|JSON] [--trial-window-s S]
+//        [--stop-decel-rpm-s R]
+//
+// The rig profile (app/rig_profile.hpp) is what controller activations are
+// checked against: on the simulated rig its truth, on hardware the model the
+// operator gives with --rig-model (schema/rig_profile.schema.json; without
+// it the nominal paper rig, with a warning); PUT /api/v1/rig/profile replaces
+// it with a validated model.
 //
 // The simulated rig (--io sim, the default) is the paper rig whose truth
 // differs from the nominal model as in the paper's validation story: kx +12 %,
@@ -28,6 +35,7 @@
 #include <sstream>
 #include <string>
 
+#include "app/rig_profile.hpp"
 #include "daemon/api/router.hpp"
 #include "daemon/net/http_server.hpp"
 #include "rt/core/error.hpp"
@@ -46,7 +54,8 @@ int usage(int code) {
       "usage: ambd [--bind ADDR] [--port N] [--db FILE] [--web DIR] [--auth] [--config FILE]\n"
       "            [--campaign-threads N] [--http-threads N] [--io sim|udp --peer-port N [--peer-address A]]\n"
       "            [--levitate] [--rt-priority P] [--rt-cpu C] [--no-lock-memory] [--watchdog-overruns N]\n"
-      "            [--sim-rig JSON] [--unbalance-kgm ME]\n"
+      "            [--sim-rig JSON] [--unbalance-kgm ME] [--rig-model FILE|JSON] [--trial-window-s S]\n"
+      "            [--stop-decel-rpm-s R]\n"
       "       ambd token create --role viewer|operator [--db FILE]\n"
       "Binds 127.0.0.1:8080 by default; --port 0 picks a free port. The first stdout line is\n"
       "{\"listening\":\"http://ADDR:PORT\"}. Binding beyond loopback requires --auth.\n",
@@ -65,6 +74,31 @@ std::string default_web_dir(const char* argv0) {
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   const fs::path near = (ec ? fs::path(argv0) : exe).parent_path() / "web";
   return fs::is_directory(near, ec) ? near.string() : std::string();
+}
+
+/// A JSON document given inline ('{...}') or as a file name.
+json read_json_arg(const std::string& v) {
+  if (!v.empty() && v.front() == '{') return amb::codec::parse_json(v);
+  std::ifstream in(v);
+  if (!in) throw amb::ConfigError("/rig_model", "cannot read " + v);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return amb::codec::parse_json(ss.str());
+}
+
+/// The profile activations are checked against (see the header).
+amb::app::RigProfile configured_profile(const json& cfg, const LiveRigOptions& ro) {
+  amb::app::RigProfile p;
+  if (cfg.contains("rig_model")) {
+    p = amb::app::profile_from_json(cfg.at("rig_model"), "/rig_model");
+  } else if (ro.io == "sim") {
+    p = amb::app::simulated_truth_profile(ro.sim_rig);
+  } else {
+    std::fprintf(stderr, "ambd: --io udp without --rig-model: activation checks use the nominal paper rig\n");
+    p = amb::app::paper_rig_profile();
+  }
+  p.io = ro.io;
+  return p;
 }
 
 int token_command(int argc, char** argv) {
@@ -146,6 +180,9 @@ int main(int argc, char** argv) {
       else if (a == "--watchdog-overruns") cfg["watchdog_overruns"] = next_int("watchdog_overruns");
       else if (a == "--sim-rig") cfg["sim_rig"] = amb::codec::parse_json(next("sim_rig"));
       else if (a == "--unbalance-kgm") cfg["unbalance_kg_m"] = std::stod(next("unbalance_kg_m"));
+      else if (a == "--rig-model") cfg["rig_model"] = read_json_arg(next("rig_model"));
+      else if (a == "--trial-window-s") cfg["trial_window_s"] = std::stod(next("trial_window_s"));
+      else if (a == "--stop-decel-rpm-s") cfg["stop_decel_rpm_s"] = std::stod(next("stop_decel_rpm_s"));
       else throw amb::ConfigError("", "unknown option " + a);
     }
     amb::codec::validate_schema("api_config", cfg);
@@ -207,7 +244,12 @@ int main(int argc, char** argv) {
                                                    {"noise_rms_m", 0.5e-6}, {"seed", 1}});
     ro.sim_rig = sim_rig;
     ro.unbalance_kg_m = cfg.value("unbalance_kg_m", 1e-5);
+    ro.trial_window_s = cfg.value("trial_window_s", ro.trial_window_s);
+    ro.stop_decel_rpm_s = cfg.value("stop_decel_rpm_s", ro.stop_decel_rpm_s);
+    const amb::app::RigProfile profile = configured_profile(cfg, ro);
+    EventLog events(*store, hub);
     LiveRig rig(ro, hub);
+    rig.set_event_log(&events);
     rig.start(amb::codec::controller_from_json(safe.at("file")), static_cast<std::uint32_t>(safe.at("id").get<int>()),
               kSafeControllerName);
 
@@ -219,7 +261,10 @@ int main(int argc, char** argv) {
     ServiceOptions so;
     so.auth_required = auth;
     so.web_dir = cfg.contains("web") ? cfg.at("web").get<std::string>() : default_web_dir(argv[0]);
-    Services services{*store, runs, rig, hub, so};
+    ActivationOptions ao;
+    ao.policy.refusals_overridable = ro.trial_window_s > 0;
+    ActivationService activation(rig, &events, profile, ao);
+    Services services{*store, runs, rig, hub, so, &events, &activation};
     Router router;
     ServerOptions sv;
     sv.bind = bind;
@@ -237,6 +282,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "ambd: shutting down\n");
       all_ended = runs.shutdown(std::chrono::seconds(3));
       rig.stop();
+      events.flush();
     }
     store->db().close();
     if (!all_ended) {

@@ -210,10 +210,18 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     const bool head = req.method() == http::verb::head;
     net::post(pool_, [self = shared_from_this(), r = std::move(r), keep_alive, version, head]() mutable {
       Response resp = self->router_.handle(r, self->services_);
-      if (head) resp.body.clear();
-      net::post(self->stream_.get_executor(), [self, resp = std::move(resp), keep_alive, version]() mutable {
-        self->send(resp, keep_alive, version);
-      });
+      auto deliver = [self, keep_alive, version, head](Response out) {
+        if (head) out.body.clear();
+        net::post(self->stream_.get_executor(), [self, out = std::move(out), keep_alive, version]() mutable {
+          self->send(out, keep_alive, version);
+        });
+      };
+      if (resp.defer) {
+        auto defer = std::move(resp.defer);
+        defer(std::move(deliver));  // completes later, from the service's thread
+        return;
+      }
+      deliver(std::move(resp));
     });
   }
 

@@ -1,9 +1,5 @@
 #include "daemon/rig/live_rig.hpp"
 
-#include "rt/model/fem.hpp"
-#include "rt/tools/codec/campaign_commands.hpp"
-#include "rt/tools/codec/schema.hpp"
-
 #include <chrono>
 #include <cmath>
 #include <vector>
@@ -23,7 +19,7 @@ namespace amb::daemon {
 using nlohmann::json;
 
 namespace {
-constexpr double kRpmPerRadS = 60.0 / (2.0 * 3.14159265358979323846);
+constexpr double kRpmPerRadS = 60.0 / (2.0 * kPi);
 
 json histogram_json(const loop::LatencyHistogram& h) {
   return {{"p50", h.percentile(0.5)}, {"p99", h.percentile(0.99)}, {"max", h.max()}};
@@ -45,6 +41,7 @@ LiveRig::LiveRig(LiveRigOptions options, StreamHub& hub) : options_(std::move(op
     uc.peer_port = static_cast<std::uint16_t>(options_.peer_port);
     uc.period_ns = static_cast<std::int64_t>(std::llround(l.ts_s * 1e9));
     backend_ = std::make_unique<io::UdpBackend>(uc);
+    pacing_ = loop::Pacing::kDeadline;
   } else if (options_.io == "sim") {
     const model::RotorDescription rotor = codec::request_rotor(json{{"preset", "paper-rig"}});
     codec::validate_schema("frf_request", json{{"rig", options_.sim_rig}}, "/sim_rig");
@@ -53,7 +50,9 @@ LiveRig::LiveRig(LiveRigOptions options, StreamHub& hub) : options_(std::move(op
       const auto m = model::assemble(rotor);
       sc.plant.unbalance.push_back({m.disk_nodes.front(), options_.unbalance_kg_m, 0.0});
     }
+    sc.touchdown_gap_m = options_.touchdown_gap_m;
     backend_ = std::make_unique<io::SimBackend>(sc);
+    pacing_ = loop::Pacing::kSimulated;
   } else {
     throw ConfigError("/io", "sim or udp");
   }
@@ -69,7 +68,16 @@ void LiveRig::start(const codec::ControllerFile& safe_file, std::uint32_t safe_i
   lc.period_ns = static_cast<std::int64_t>(std::llround(design::rotor::paper_rig_loop().ts_s * 1e9));
   lc.watchdog_overruns = options_.watchdog_overruns;
   lc.excitation_table_capacity = 16384;  // multisine periods for live FRF campaigns
+  lc.trial_window_s = options_.trial_window_s;
+  lc.trial_orbit_fraction = options_.trial_orbit_fraction;
+  lc.trial_growth_factor = options_.trial_growth_factor;
+  lc.stop_decel_rad_s2 = options_.stop_decel_rpm_s / kRpmPerRadS;
+  if (pacing_ == loop::Pacing::kDeadline) {
+    lc.watchdog_max_gap_s = options_.watchdog_max_gap_s;
+    lc.watchdog_missed_fraction = options_.watchdog_missed_fraction;
+  }
   rig_.configure(lc, *backend_, codec::rt_controller(safe, safe_id));
+  safe_id_ = safe_id;
   {
     std::lock_guard lock(mutex_);
     names_[safe_id] = safe_name;
@@ -85,7 +93,7 @@ void LiveRig::start(const codec::ControllerFile& safe_file, std::uint32_t safe_i
       policy_ready_ = true;
     }
     loop::MonotonicClock clock;
-    loop::run_loop(clock, rig_, period, INT64_MAX / 4, stats_, &stop_);
+    loop::run_loop(clock, rig_, period, INT64_MAX / 4, stats_, &stop_, 0, pacing_);
   });
   consumer_thread_ = std::thread([this] { consume(); });
 }
@@ -110,6 +118,7 @@ void LiveRig::consume() {
           for (std::size_t i = 0; i < n; ++i) tap_->push(buf[i]);
       }
       hub_.publish_frames(buf.data(), n);
+      note_frames(buf.data(), n);
       speed_rad_s_.store(buf[n - 1].speed_rad_s, std::memory_order_relaxed);
       total += n;
       if (total > 100000) break;  // let the state check below run under a flood
@@ -121,6 +130,8 @@ void LiveRig::consume() {
         std::lock_guard lock(mutex_);
         rig_.collect_retired();
       }
+      note_counters();
+      update_realtime_factor();
       publish_state_if_changed(false);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
@@ -153,39 +164,150 @@ loop::LoopCommand LiveRig::command() const {
   return cmd_;
 }
 
-void LiveRig::levitate(bool on) {
-  std::lock_guard lock(mutex_);
-  cmd_.levitate = on;
-  if (!on) cmd_.speed_command_rad_s = 0.0;
-  rig_.command(cmd_);
+void LiveRig::levitate() {
+  {
+    std::lock_guard lock(mutex_);
+    cmd_.levitate = true;
+    cmd_.stop = loop::StopMode::kNone;
+    rig_.command(cmd_);
+  }
+  record("command", "info", "levitate", json::object());
+}
+
+void LiveRig::stop_rotor() {
+  {
+    std::lock_guard lock(mutex_);
+    cmd_.stop = loop::StopMode::kRamp;
+    cmd_.speed_command_rad_s = 0.0;
+    cmd_.excitation = loop::Excitation{};
+    rig_.command(cmd_);
+  }
+  record("command", "info", "stop", {{"decel_rpm_s", options_.stop_decel_rpm_s}});
+}
+
+void LiveRig::emergency_stop() {
+  {
+    std::lock_guard lock(mutex_);
+    cmd_.stop = loop::StopMode::kEmergency;
+    cmd_.levitate = false;
+    cmd_.speed_command_rad_s = 0.0;
+    cmd_.excitation = loop::Excitation{};
+    rig_.command(cmd_);
+  }
+  record("command", "warning", "emergency_stop", json::object());
 }
 
 void LiveRig::set_speed_rpm(double rpm) {
-  std::lock_guard lock(mutex_);
-  cmd_.speed_command_rad_s = rpm / kRpmPerRadS;
-  rig_.command(cmd_);
+  {
+    std::lock_guard lock(mutex_);
+    cmd_.speed_command_rad_s = rpm / kRpmPerRadS;
+    rig_.command(cmd_);
+  }
+  record("command", "info", "speed", {{"speed_command_rpm", rpm}});
 }
 
 void LiveRig::clear_fault() {
-  std::lock_guard lock(mutex_);
-  ++cmd_.clear_fault_request;
-  rig_.command(cmd_);
-}
-
-bool LiveRig::activate(const codec::ControllerFile& file, std::uint32_t id, const std::string& name, int wait_ms) {
+  const auto st = rig_.status();
   {
     std::lock_guard lock(mutex_);
-    auto c = codec::rt_controller(file, id);
-    rig_.validate_controller(*c);
-    names_[id] = name;
-    rig_.offer_controller(std::move(c));
+    ++cmd_.clear_fault_request;
+    rig_.command(cmd_);
   }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(wait_ms);
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (rig_.status().active_controller_id == id) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  if (events_ != nullptr) events_->clear_alarm();
+  record("command", "info", "clear_fault", {{"fault", loop::to_string(st.fault_cause)}});
+}
+
+void LiveRig::offer(const codec::ControllerFile& file, std::uint32_t id, const std::string& name) {
+  std::lock_guard lock(mutex_);
+  auto c = codec::rt_controller(file, id);
+  rig_.validate_controller(*c);
+  names_[id] = name;
+  rig_.offer_controller(std::move(c));
+}
+
+double LiveRig::speed_rpm() const noexcept { return speed_rad_s_.load(std::memory_order_relaxed) * kRpmPerRadS; }
+
+std::pair<double, double> LiveRig::timing_p999_s() const noexcept {
+  return {static_cast<double>(stats_.wake_latency_ns.percentile(0.999)) * 1e-9,
+          static_cast<double>(stats_.compute_ns.percentile(0.999)) * 1e-9};
+}
+
+std::string LiveRig::controller_name(std::uint32_t id) const {
+  std::lock_guard lock(mutex_);
+  auto it = names_.find(id);
+  return it == names_.end() ? std::string() : it->second;
+}
+
+void LiveRig::record(const std::string& kind, const std::string& severity, const std::string& cause, json detail,
+                     std::optional<std::uint32_t> controller_id) {
+  if (events_ == nullptr) return;
+  const std::uint32_t id = controller_id.value_or(rig_.status().active_controller_id);
+  Store::RigEvent e;
+  e.kind = kind;
+  e.severity = severity;
+  e.cause = cause;
+  e.speed_rpm = speed_rpm();
+  e.controller_id = id;
+  e.controller = controller_name(id);
+  e.detail = std::move(detail);
+  events_->record(std::move(e));
+}
+
+// Consumer thread: the loop marks trips, swaps and fallbacks in the frame of
+// the tick they happened in; each becomes an event with that tick's speed.
+void LiveRig::note_frames(const loop::TelemetryFrame* frames, std::size_t n) {
+  constexpr std::uint32_t kMarks = loop::kFlagTripped | loop::kFlagSwapped | loop::kFlagFallback;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& f = frames[i];
+    if ((f.status_flags & kMarks) == 0) continue;
+    speed_rad_s_.store(f.speed_rad_s, std::memory_order_relaxed);
+    const json at = {{"tick", f.tick}, {"t_s", f.t_s}};
+    if (f.status_flags & loop::kFlagFallback) {
+      const auto st = rig_.status();
+      json d = at;
+      d["from_controller_id"] = st.last_fallback_from_id;
+      d["from_controller"] = controller_name(st.last_fallback_from_id);
+      record("fallback", "alarm", loop::to_string(st.last_fallback_cause), d, f.controller_id);
+      ++seen_fallbacks_;
+    }
+    if (f.status_flags & loop::kFlagTripped) {
+      record("trip", "alarm", loop::to_string(f.fault_cause), at, f.controller_id);
+      ++seen_trips_;
+    }
+    if ((f.status_flags & loop::kFlagSwapped) && !(f.status_flags & loop::kFlagFallback)) {
+      record("swap", "info", "activated", at, f.controller_id);
+      ++seen_swaps_;
+    }
   }
-  return rig_.status().active_controller_id == id;
+}
+
+// Frames the ring dropped may have carried a mark: the counters catch those.
+void LiveRig::note_counters() {
+  const auto st = rig_.status();
+  if (st.trips > seen_trips_) {
+    record("trip", "alarm", loop::to_string(st.fault_cause), {{"from_counters", true}});
+    seen_trips_ = st.trips;
+  }
+  if (st.fallbacks > seen_fallbacks_) {
+    record("fallback", "alarm", loop::to_string(st.last_fallback_cause), {{"from_counters", true}});
+    seen_fallbacks_ = st.fallbacks;
+  }
+  if (st.swaps > seen_swaps_ + seen_fallbacks_) seen_swaps_ = st.swaps - seen_fallbacks_;
+}
+
+void LiveRig::update_realtime_factor() {
+  const auto now = std::chrono::steady_clock::now();
+  if (now - rtf_at_ < std::chrono::seconds(1)) return;
+  const std::uint64_t ticks = stats_.ticks.load(std::memory_order_relaxed);
+  const std::int64_t lag = stats_.lag_ns.load(std::memory_order_relaxed);
+  if (rtf_at_ != std::chrono::steady_clock::time_point{} && ticks > rtf_ticks_) {
+    const double rig_s = static_cast<double>(ticks - rtf_ticks_) * rig_.config().period_s();
+    const double wall_s = std::chrono::duration<double>(now - rtf_at_).count();
+    realtime_factor_.store(pacing_ == loop::Pacing::kSimulated ? rig_s / wall_s : 1.0, std::memory_order_relaxed);
+  }
+  rtf_ticks_ = ticks;
+  rtf_lag_ns_ = lag;
+  rtf_at_ = now;
 }
 
 std::string LiveRig::lifecycle() const { return loop::to_string(rig_.status().lifecycle); }
@@ -223,6 +345,12 @@ json LiveRig::state() const {
   s["telemetry_dropped"] = st.telemetry_dropped;
   s["swaps"] = st.swaps;
   s["trips"] = st.trips;
+  s["fallbacks"] = st.fallbacks;
+  s["stop"] = loop::to_string(st.stop);
+  s["trial"] = {{"active", st.trial_active},
+                {"remaining_s", st.trial_remaining_s},
+                {"previous_controller_id", st.trial_active ? json(st.trial_previous_id) : json(nullptr)}};
+  s["alarm"] = events_ != nullptr ? events_->alarm() : json(nullptr);
   {
     std::lock_guard lock(mutex_);
     s["speed_command_rpm"] = cmd_.speed_command_rad_s * kRpmPerRadS;
@@ -235,6 +363,10 @@ json LiveRig::state() const {
                {"overruns", stats_.overruns.load()},
                {"missed_periods", stats_.missed_periods.load()},
                {"max_consecutive_overruns", stats_.max_consecutive_overruns.load()},
+               {"pacing", pacing_ == loop::Pacing::kSimulated ? "simulated" : "deadline"},
+               {"realtime_factor", realtime_factor_.load(std::memory_order_relaxed)},
+               {"behind_wall_clock_s", static_cast<double>(stats_.lag_ns.load()) * 1e-9},
+               {"late_ticks", stats_.late_ticks.load()},
                {"wake_latency_ns", histogram_json(stats_.wake_latency_ns)},
                {"compute_ns", histogram_json(stats_.compute_ns)},
                {"policy", policy_ready_ ? policy_json(policy_) : json{{"policy", "pending"}}}};

@@ -269,4 +269,44 @@ bool Store::store_idempotent(const std::string& key, const StoredResponse& r) {
              {key, r.body_hash, std::int64_t{r.status}, r.location, r.body, utc_now()}) == 1;
 }
 
+namespace {
+
+json rig_event_json(const Row& r) {
+  const auto& v = r.values;
+  return {{"id", v.at("id")},           {"t", v.at("t")},
+          {"kind", v.at("kind")},       {"severity", v.at("severity")},
+          {"speed_rpm", v.at("speed_rpm")}, {"controller_id", v.at("controller_id")},
+          {"controller", v.at("controller")}, {"cause", v.at("cause")},
+          {"detail", parse_col(v.at("detail"))}};
+}
+
+}  // namespace
+
+json Store::insert_rig_event(const RigEvent& e) {
+  std::vector<SqlValue> params{utc_now(), e.kind, e.severity};
+  if (e.speed_rpm) params.emplace_back(*e.speed_rpm);
+  else params.emplace_back(nullptr);
+  params.push_back(opt(e.controller_id));
+  if (e.controller.empty()) params.emplace_back(nullptr);
+  else params.emplace_back(e.controller);
+  if (e.cause.empty()) params.emplace_back(nullptr);
+  else params.emplace_back(e.cause);
+  params.emplace_back(e.detail.dump());
+  const auto id = db_.exec(
+      "INSERT INTO rig_events(t, kind, severity, speed_rpm, controller_id, controller, cause, detail) "
+      "VALUES (?,?,?,?,?,?,?,?)",
+      params);
+  auto rows = db_.query("SELECT * FROM rig_events WHERE id = ?", {id});
+  return rig_event_json(rows.front());
+}
+
+Page Store::rig_events(std::optional<std::int64_t> cursor, int limit, const std::string& min_severity) {
+  std::string where = "id < ?";
+  if (min_severity == "warning") where += " AND severity IN ('warning','alarm')";
+  else if (min_severity == "alarm") where += " AND severity = 'alarm'";
+  auto rows = db_.query("SELECT * FROM rig_events WHERE " + where + " ORDER BY id DESC LIMIT ?",
+                        {cursor.value_or(INT64_MAX), std::int64_t{limit} + 1});
+  return page_of(std::move(rows), limit, rig_event_json);
+}
+
 }  // namespace amb::daemon

@@ -94,6 +94,19 @@ class Store {
   /// false when the key was stored meanwhile (first writer wins).
   bool store_idempotent(const std::string& key, const StoredResponse& r);
 
+  // the rig's event log (migrations/0002_rig_events.sql)
+  struct RigEvent {
+    std::string kind, severity = "info";  ///< severity: info | warning | alarm
+    std::optional<double> speed_rpm;
+    std::optional<std::int64_t> controller_id;
+    std::string controller, cause;
+    nlohmann::json detail = nlohmann::json::object();
+  };
+  /// Commits the event in its own statement; returns it as stored (with id and t).
+  nlohmann::json insert_rig_event(const RigEvent& e);
+  /// Newest first; `min_severity` "" (all), "warning" (warning + alarm) or "alarm".
+  Page rig_events(std::optional<std::int64_t> cursor, int limit, const std::string& min_severity = {});
+
  private:
   Database db_;
 };

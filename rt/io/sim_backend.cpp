@@ -18,6 +18,10 @@ SimBackend::SimBackend(const SimBackendConfig& c)
   plant::PlantOptions opt = c.plant;
   plant::apply_to_plant(c.chain, opt);
   ts_ = opt.ts_s;
+  if (!(c.touchdown_gap_m >= 0.0)) throw ConfigError("/touchdown_gap_m", "must be >= 0");
+  if (c.touchdown_gap_m > 0.0 && c.engine != SimBackendConfig::Engine::kLinear)
+    throw ConfigError("/touchdown_gap_m", "touchdown bearings need the linear engine");
+  touchdown_gap_m_ = c.touchdown_gap_m;
   delay_whole_ = plant::split_delay(c.chain.delay_s, ts_).whole;
   dac_limit_ = c.chain.dac_limit_A;
   noise_rms_ = c.chain.noise_rms_m;
@@ -46,6 +50,8 @@ void SimBackend::reset(std::uint64_t noise_seed) {
   delay_.reset();
   noise_ = plant::SensorNoise(noise_rms_, noise_seed);
   k_ = 0;
+  landed_ = false;
+  command_zero_ = true;
   speed_command_ = 0.0;
   speed_ = speed_profile_.follows_command() ? 0.0 : speed_profile_.at(0.0);
   truth_ = plant::PlantOutput{};
@@ -76,6 +82,14 @@ StepStatus SimBackend::read_sensors(double t_s, loop::SensorFrame& out) noexcept
     const double t_end = static_cast<double>(k_ + 1) * ts_;
     in.speed_end_rad_s = speed_profile_.follows_command() ? speed_profile_.follow(speed_, speed_command_, ts_)
                                                           : speed_profile_.at(t_end);
+    if (landed_ && command_zero_) {
+      // Resting on the touchdown bearings: the state stays at rest, the shaft
+      // keeps turning (the drive does not know).
+      speed_ = in.speed_end_rad_s;
+      ++k_;
+      continue;
+    }
+    landed_ = false;
     const StepStatus s =
         engine_ == SimBackendConfig::Engine::kLinear ? linear_.step(in) : nonlinear_->step(in);
     if (control::is_error(s)) return StepStatus::kIoError;
@@ -86,6 +100,7 @@ StepStatus SimBackend::read_sensors(double t_s, loop::SensorFrame& out) noexcept
     linear_.output(truth_);
   else
     nonlinear_->output(truth_);
+  catch_on_touchdown_bearings();
   for (size_t c = 0; c < out.displacement_m.size(); ++c) {
     out.displacement_m[c] = adc_(truth_.sensor_m[c] + noise_());
     out.current_A[c] = truth_.coil_current_A[c];
@@ -93,6 +108,20 @@ StepStatus SimBackend::read_sensors(double t_s, loop::SensorFrame& out) noexcept
   for (size_t m = 0; m < out.monitored_m.size(); ++m) out.monitored_m[m] = truth_.monitored_m[m];
   out.speed_rad_s = speed_;
   return status;
+}
+
+void SimBackend::catch_on_touchdown_bearings() noexcept {
+  if (touchdown_gap_m_ <= 0.0) return;
+  bool contact = false;
+  for (double x : truth_.sensor_m) contact = contact || !(std::abs(x) <= touchdown_gap_m_);
+  if (!contact) return;
+  linear_.land();
+  delay_.reset();
+  landed_ = true;
+  ++landings_;
+  const double speed = truth_.speed_rad_s;
+  linear_.output(truth_);
+  truth_.speed_rad_s = speed;
 }
 
 StepStatus SimBackend::write_currents(double t_s, const loop::CurrentFrame& in) noexcept {
@@ -103,6 +132,8 @@ StepStatus SimBackend::write_currents(double t_s, const loop::CurrentFrame& in) 
     u[c] = in.current_A[c];
   }
   const bool clipped = plant::saturate(u, dac_limit_);
+  command_zero_ = true;
+  for (double v : u) command_zero_ = command_zero_ && v == 0.0;
   const auto m = static_cast<std::int64_t>(std::llround(t_s / ts_));
   delay_.write(m, u);
   if (std::isfinite(in.speed_command_rad_s)) speed_command_ = std::max(0.0, in.speed_command_rad_s);

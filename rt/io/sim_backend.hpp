@@ -52,6 +52,13 @@ struct SimBackendConfig {
   /// excludes -kx and the feedthrough would be an algebraic loop through the
   /// magnet law); for impulsive inputs the two then differ by ~1.5 % (test).
   bool static_correction = true;
+  /// Touchdown bearings (linear engine): when a noise-free sensor-plane
+  /// displacement exceeds this gap the rotor is caught and held at rest
+  /// (LinearPlant::land()) for as long as the commanded currents are all zero;
+  /// the first non-zero command lifts it off again. The linear model has no
+  /// contact law and no gravity, so "at rest" is the bearing centre. 0: none
+  /// (the plant then diverges freely, as before).
+  double touchdown_gap_m = 0.0;
 };
 
 class SimBackend final : public loop::IoBackend {
@@ -86,8 +93,14 @@ class SimBackend final : public loop::IoBackend {
   [[nodiscard]] int n_states() const noexcept;
   [[nodiscard]] double ts_s() const noexcept { return ts_; }
   [[nodiscard]] const plant::Adc& adc() const noexcept { return adc_; }
+  /// Resting on the touchdown bearings (see SimBackendConfig::touchdown_gap_m).
+  [[nodiscard]] bool landed() const noexcept { return landed_; }
+  /// Times the touchdown bearings caught the rotor.
+  [[nodiscard]] std::uint64_t landings() const noexcept { return landings_; }
 
  private:
+  void catch_on_touchdown_bearings() noexcept;
+
   SimBackendConfig::Engine engine_;
   plant::LinearPlant linear_;
   std::unique_ptr<plant::NonlinearPlant> nonlinear_;
@@ -95,7 +108,9 @@ class SimBackend final : public loop::IoBackend {
   plant::DelayLine delay_;
   plant::SensorNoise noise_;
   plant::Adc adc_;
-  double ts_ = 0, dac_limit_ = 0, speed_ = 0, speed_command_ = 0, noise_rms_ = 0;
+  double ts_ = 0, dac_limit_ = 0, speed_ = 0, speed_command_ = 0, noise_rms_ = 0, touchdown_gap_m_ = 0;
+  bool landed_ = false, command_zero_ = true;
+  std::uint64_t landings_ = 0;
   int delay_whole_ = 0;
   std::int64_t k_ = 0;
   plant::PlantOutput truth_{};

@@ -34,10 +34,30 @@ const char* to_string(FaultCause c) noexcept {
   return "unknown";
 }
 
+const char* to_string(FallbackCause c) noexcept {
+  switch (c) {
+    case FallbackCause::kNone: return "none";
+    case FallbackCause::kOrbit: return "orbit";
+    case FallbackCause::kGrowth: return "growth";
+    case FallbackCause::kSaturation: return "saturation";
+  }
+  return "unknown";
+}
+
+const char* to_string(StopMode m) noexcept {
+  switch (m) {
+    case StopMode::kNone: return "none";
+    case StopMode::kRamp: return "ramp";
+    case StopMode::kEmergency: return "emergency";
+  }
+  return "unknown";
+}
+
 RigLoop::~RigLoop() {
   // The loop is stopped: whatever it still holds is freed here, off the RT path.
   if (active_ != nullptr && active_ != safe_.get()) delete active_;
-  delete orphan_;
+  if (trial_previous_ != nullptr && trial_previous_ != safe_.get() && trial_previous_ != active_) delete trial_previous_;
+  for (auto* o : orphans_) delete o;
 }
 
 void RigLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr<Controller> safe_pid) {
@@ -50,6 +70,20 @@ void RigLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr
   if (!(config.liftoff_arm_fraction > 0.0 && config.liftoff_arm_fraction <= 1.0))
     throw ConfigError("/liftoff_arm_fraction", "must be in (0, 1]");
   if (!(config.liftoff_timeout_s > 0.0)) throw ConfigError("/liftoff_timeout_s", "must be > 0");
+  if (!(config.watchdog_max_gap_s >= 0.0)) throw ConfigError("/watchdog_max_gap_s", "must be >= 0");
+  if (!(config.watchdog_missed_fraction >= 0.0 && config.watchdog_missed_fraction < 1.0))
+    throw ConfigError("/watchdog_missed_fraction", "must be in [0, 1)");
+  if (!(config.watchdog_window_s > 0.0)) throw ConfigError("/watchdog_window_s", "must be > 0");
+  if (!(config.stop_decel_rad_s2 > 0.0)) throw ConfigError("/stop_decel_rad_s2", "must be > 0");
+  if (!(config.rest_speed_rad_s > 0.0)) throw ConfigError("/rest_speed_rad_s", "must be > 0");
+  if (!(config.trial_window_s >= 0.0)) throw ConfigError("/trial_window_s", "must be >= 0");
+  if (!(config.trial_orbit_fraction > 0.0 && config.trial_orbit_fraction <= 1.0))
+    throw ConfigError("/trial_orbit_fraction", "must be in (0, 1]");
+  if (!(config.trial_growth_factor > 1.0)) throw ConfigError("/trial_growth_factor", "must be > 1");
+  if (!(config.trial_growth_floor_fraction > 0.0 && config.trial_growth_floor_fraction < 1.0))
+    throw ConfigError("/trial_growth_floor_fraction", "must be in (0, 1)");
+  if (!(config.trial_saturation_s > 0.0)) throw ConfigError("/trial_saturation_s", "must be > 0");
+  if (!(config.envelope_time_constant_s > 0.0)) throw ConfigError("/envelope_time_constant_s", "must be > 0");
   if (config.retire_capacity < ControllerMailbox::kReservedRetireSlots + 2)
     throw ConfigError("/retire_capacity", "too small");
   if (!safe_pid) throw ConfigError("/safe_controller", "a safe PID controller is required");
@@ -69,6 +103,9 @@ void RigLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr
   slot_in_use_.store(-1, std::memory_order_release);
 
   if (active_ != nullptr && active_ != safe_.get()) delete active_;
+  if (trial_previous_ != nullptr && trial_previous_ != safe_.get() && trial_previous_ != active_) delete trial_previous_;
+  trial_previous_ = nullptr;
+  trial_active_.store(false, std::memory_order_relaxed);
   io_ = &io;
   safe_ = std::move(safe_pid);
   active_ = safe_.get();
@@ -78,6 +115,14 @@ void RigLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr
   clear_seen_ = 0;
   levitating_ = false;
   armed_ = false;
+  stop_seen_ = StopMode::kNone;
+  stop_mode_.store(StopMode::kNone, std::memory_order_relaxed);
+  applied_speed_rad_s_ = 0.0;
+  watchdog_missed_ = 0.0;
+  envelope_m_ = 0.0;
+  envelope_decay_ = std::exp(-config.period_s() / config.envelope_time_constant_s);
+  saturated_ticks_ = 0;
+  last_step_ = StepStatus::kOk;
   active_id_.store(active_->id(), std::memory_order_relaxed);
   fault_cause_.store(FaultCause::kNone, std::memory_order_relaxed);
   fault_bits_.store(0, std::memory_order_relaxed);
@@ -138,7 +183,36 @@ LoopStatus RigLoop::status() const noexcept {
   s.swaps = swaps_.load(std::memory_order_relaxed);
   s.trips = trips_.load(std::memory_order_relaxed);
   s.telemetry_dropped = telemetry_ ? telemetry_->dropped() : 0;
+  s.fallbacks = fallbacks_.load(std::memory_order_relaxed);
+  s.last_fallback_cause = last_fallback_cause_.load(std::memory_order_relaxed);
+  s.last_fallback_from_id = last_fallback_from_id_.load(std::memory_order_relaxed);
+  s.trial_active = trial_active_.load(std::memory_order_relaxed);
+  s.trial_previous_id = trial_previous_id_.load(std::memory_order_relaxed);
+  s.trial_remaining_s = trial_remaining_s_.load(std::memory_order_relaxed);
+  s.stop = stop_mode_.load(std::memory_order_relaxed);
   return s;
+}
+
+void RigLoop::retire_or_orphan(Controller* c) noexcept {
+  if (c == nullptr || c == safe_.get()) return;
+  if (mailbox_->retire(c)) return;
+  for (auto*& o : orphans_) {
+    if (o == nullptr) {
+      o = c;
+      return;
+    }
+  }
+  // Four orphans and a full retire queue cannot happen with the mailbox's
+  // reservation (two swaps per collect() at most); keep the pointer rather
+  // than free it on the RT thread: the last slot is overwritten only then.
+  orphans_.back() = c;
+}
+
+void RigLoop::end_trial() noexcept {
+  trial_previous_ = nullptr;
+  trial_active_.store(false, std::memory_order_relaxed);
+  trial_previous_id_.store(0, std::memory_order_relaxed);
+  trial_remaining_s_.store(0.0, std::memory_order_relaxed);
 }
 
 void RigLoop::trip(FaultCause cause, std::uint32_t& flags) noexcept {
@@ -148,36 +222,44 @@ void RigLoop::trip(FaultCause cause, std::uint32_t& flags) noexcept {
   set_lifecycle(LifecycleState::kFault);
   bump(trips_);
   flags |= kFlagTripped;
+  if (trial_previous_ != nullptr) {
+    if (trial_previous_ != active_) retire_or_orphan(trial_previous_);
+    end_trial();
+  }
   if (active_ != safe_.get()) {
     control::carry_over(*active_, *safe_);
-    if (!mailbox_->retire(active_)) orphan_ = active_;
+    retire_or_orphan(active_);
     active_ = safe_.get();
     active_id_.store(active_->id(), std::memory_order_relaxed);
   }
 }
 
-void RigLoop::tick(const TickTiming& timing) noexcept {
-  if (lifecycle() == LifecycleState::kUnconfigured) return;
-  // Division, not * 1e-9: the quotient is correctly rounded, so t_s is the
-  // double nearest to k T (e.g. exactly the literal 1.2344 for k T = 1.2344 s).
-  const double t_s = static_cast<double>(timing.t_ns) / 1e9;
-  std::uint32_t flags = timing.overran ? kFlagOverrun : 0u;
-  bump(ticks_);
-
-  if (orphan_ != nullptr && mailbox_->retire(orphan_)) orphan_ = nullptr;
-
-  // 1. Commands and lifecycle transitions.
+// Commands and lifecycle transitions.
+void RigLoop::apply_command(double t_s) noexcept {
   if (commands_.take()) cmd_ = commands_.front();
   if (cmd_.clear_fault_request != clear_seen_) {
     clear_seen_ = cmd_.clear_fault_request;
     if (lifecycle() == LifecycleState::kFault) {
       fault_cause_.store(FaultCause::kNone, std::memory_order_relaxed);
       fault_bits_.store(0, std::memory_order_relaxed);
-      set_lifecycle(levitating_ && cmd_.levitate ? LifecycleState::kLevitated : LifecycleState::kConfigured);
-      if (lifecycle() == LifecycleState::kConfigured) levitating_ = false;
+      const bool keep = levitating_ && cmd_.levitate && cmd_.stop == StopMode::kNone;
+      set_lifecycle(keep ? LifecycleState::kLevitated : LifecycleState::kConfigured);
+      if (!keep) levitating_ = false;
     }
   }
-  if (lifecycle() == LifecycleState::kConfigured && cmd_.levitate) {
+  if (cmd_.stop != stop_seen_) {
+    // A new stop starts its ramp from the speed the shaft has now.
+    if (cmd_.stop == StopMode::kRamp) stop_ramp_rad_s_ = std::fmax(applied_speed_rad_s_, sensors_.speed_rad_s);
+    stop_seen_ = cmd_.stop;
+    stop_mode_.store(cmd_.stop, std::memory_order_relaxed);
+  }
+  bool want_levitation = cmd_.levitate && cmd_.stop == StopMode::kNone;
+  if (cmd_.stop == StopMode::kRamp) {
+    stop_ramp_rad_s_ = std::fmax(0.0, stop_ramp_rad_s_ - config_.stop_decel_rad_s2 * config_.period_s());
+    // Levitation is kept until the shaft is at rest, then the rotor is set down.
+    want_levitation = levitating_ && !(stop_ramp_rad_s_ <= 0.0 && sensors_.speed_rad_s < config_.rest_speed_rad_s);
+  }
+  if (lifecycle() == LifecycleState::kConfigured && want_levitation) {
     // Lift-off: start the active controller from a clean state.
     active_->state.parts.pid = control::PidState{};
     active_->state.parts.ss.reset();
@@ -185,24 +267,54 @@ void RigLoop::tick(const TickTiming& timing) noexcept {
     armed_ = false;
     liftoff_deadline_s_ = t_s + config_.liftoff_timeout_s;
     set_lifecycle(LifecycleState::kLevitated);
-  } else if (lifecycle() == LifecycleState::kLevitated && !cmd_.levitate) {
+  } else if (!want_levitation && levitating_ && (cmd_.stop != StopMode::kNone || lifecycle() == LifecycleState::kLevitated)) {
+    // Delevitation (a stop also drops the safe PID's hold while a fault is latched).
     levitating_ = false;
-    set_lifecycle(LifecycleState::kConfigured);
+    if (lifecycle() == LifecycleState::kLevitated) set_lifecycle(LifecycleState::kConfigured);
   }
+}
 
-  // 2. Controller swap at the tick boundary (never while a fault is latched).
-  if (lifecycle() != LifecycleState::kFault) {
-    if (Controller* next = mailbox_->take_newest()) {
-      control::carry_over(*active_, *next);
-      if (active_ != safe_.get() && !mailbox_->retire(active_)) orphan_ = active_;
-      active_ = next;
-      active_id_.store(active_->id(), std::memory_order_relaxed);
-      bump(swaps_);
-      flags |= kFlagSwapped;
-    }
+// Controller swap at the tick boundary (never while a fault is latched). With
+// a trial window the replaced controller is kept as the fallback.
+void RigLoop::take_swap(double t_s, std::uint32_t& flags) noexcept {
+  if (lifecycle() == LifecycleState::kFault) return;
+  Controller* next = mailbox_->take_newest();
+  if (next == nullptr) return;
+  control::carry_over(*active_, *next);
+  if (config_.trial_window_s > 0.0) {
+    if (trial_previous_ == nullptr) trial_previous_ = active_;  // the last known-good one
+    else retire_or_orphan(active_);                              // the one on trial is superseded
+    trial_end_s_ = t_s + config_.trial_window_s;
+    trial_baseline_m_ = std::fmax(envelope_m_, config_.trial_growth_floor_fraction * config_.touchdown_clearance_m);
+    saturated_ticks_ = 0;
+    trial_active_.store(true, std::memory_order_relaxed);
+    trial_previous_id_.store(trial_previous_->id(), std::memory_order_relaxed);
+  } else {
+    retire_or_orphan(active_);
   }
+  active_ = next;
+  active_id_.store(active_->id(), std::memory_order_relaxed);
+  bump(swaps_);
+  flags |= kFlagSwapped;
+}
 
-  // 3. Sensors.
+void RigLoop::check_watchdog(const TickTiming& timing, std::uint32_t& flags) noexcept {
+  if (static_cast<int>(timing.consecutive_overruns) >= config_.watchdog_overruns) trip(FaultCause::kWatchdog, flags);
+  const double T = config_.period_s();
+  const auto missed = static_cast<double>(timing.missed_periods);
+  if (config_.watchdog_max_gap_s > 0.0 && (missed + 1.0) * T > config_.watchdog_max_gap_s + 0.5 * T)
+    trip(FaultCause::kWatchdog, flags);
+  if (config_.watchdog_missed_fraction > 0.0) {
+    // Missed periods, decaying with the window: ~ the count over the last window.
+    watchdog_missed_ = watchdog_missed_ * std::exp(-(missed + 1.0) * T / config_.watchdog_window_s) + missed;
+    if (watchdog_missed_ * T > config_.watchdog_missed_fraction * config_.watchdog_window_s)
+      trip(FaultCause::kWatchdog, flags);
+  }
+}
+
+// Sensors and interlocks, before the controller so a trip acts in this tick.
+// Returns whether the measurement is usable.
+bool RigLoop::read_and_check(const TickTiming& timing, double t_s, std::uint32_t& flags) noexcept {
   const StepStatus read_status = io_->read_sensors(t_s, sensors_);
   bool sensors_valid = !control::is_error(read_status);
   for (int i = 0; i < kAxes && sensors_valid; ++i) {
@@ -210,59 +322,105 @@ void RigLoop::tick(const TickTiming& timing) noexcept {
     sensors_valid = std::isfinite(sensors_.displacement_m[k]) && std::isfinite(sensors_.current_A[k]);
   }
   if (control::is_error(read_status)) flags |= kFlagIoError;
-
-  // 4. Interlocks, before the controller so a trip acts in this tick.
   if (!sensors_valid) {
     trip(FaultCause::kSensorFault, flags);
     levitating_ = false;  // nothing to control with: land on the touchdown bearings
-  } else {
-    double max_x = 0.0, max_i = 0.0;
-    for (int i = 0; i < kAxes; ++i) {
-      const auto k = static_cast<std::size_t>(i);
-      max_x = std::fmax(max_x, std::abs(sensors_.displacement_m[k]));
-      max_i = std::fmax(max_i, std::abs(sensors_.current_A[k]));
-    }
-    if (max_i > config_.amplifier_limit_A) trip(FaultCause::kOverCurrent, flags);
-    if (levitating_) {
-      if (!armed_ && max_x < config_.liftoff_arm_fraction * config_.touchdown_clearance_m) armed_ = true;
-      if (armed_ && max_x > config_.touchdown_clearance_m) trip(FaultCause::kTouchdown, flags);
-      if (!armed_ && t_s > liftoff_deadline_s_) trip(FaultCause::kLiftoffTimeout, flags);
-      if (static_cast<int>(timing.consecutive_overruns) >= config_.watchdog_overruns) trip(FaultCause::kWatchdog, flags);
-    }
+    return false;
   }
-
-  // 5. Controller.
+  double max_x = 0.0, max_i = 0.0;
+  for (int i = 0; i < kAxes; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    max_x = std::fmax(max_x, std::abs(sensors_.displacement_m[k]));
+    max_i = std::fmax(max_i, std::abs(sensors_.current_A[k]));
+  }
+  envelope_m_ = std::fmax(max_x, envelope_m_ * envelope_decay_);
+  if (max_i > config_.amplifier_limit_A) trip(FaultCause::kOverCurrent, flags);
   if (levitating_) {
-    for (int i = 0; i < kAxes; ++i) y_[i] = sensors_.displacement_m[static_cast<std::size_t>(i)];
-    StepStatus st = control::controller_step(*active_, y_, u_);
-    if (control::is_error(st)) {
-      trip(FaultCause::kControllerFault, flags);
-      st = control::controller_step(*active_, y_, u_);  // the safe PID now
-      if (control::is_error(st)) u_.setZero();
-    }
-    if (st == StepStatus::kSaturated) flags |= kFlagSaturated;
-    flags |= kFlagLevitating;
-  } else {
-    u_.setZero();
+    if (!armed_ && max_x < config_.liftoff_arm_fraction * config_.touchdown_clearance_m) armed_ = true;
+    if (armed_ && max_x > config_.touchdown_clearance_m) trip(FaultCause::kTouchdown, flags);
+    if (!armed_ && t_s > liftoff_deadline_s_) trip(FaultCause::kLiftoffTimeout, flags);
+    check_watchdog(timing, flags);
   }
+  return true;
+}
+
+// The trial window's watch: fall back before the interlocks would trip.
+void RigLoop::watch_trial(double t_s, std::uint32_t& flags) noexcept {
+  if (trial_previous_ == nullptr) return;
+  if (t_s >= trial_end_s_) {
+    retire_or_orphan(trial_previous_);
+    end_trial();
+    return;
+  }
+  trial_remaining_s_.store(trial_end_s_ - t_s, std::memory_order_relaxed);
+  flags |= kFlagTrial;
+  if (!levitating_ || lifecycle() != LifecycleState::kLevitated) return;
+  saturated_ticks_ = last_step_ == StepStatus::kSaturated ? saturated_ticks_ + 1 : 0;
+  FallbackCause cause = FallbackCause::kNone;
+  if (envelope_m_ > config_.trial_orbit_fraction * config_.touchdown_clearance_m) cause = FallbackCause::kOrbit;
+  else if (envelope_m_ > config_.trial_growth_factor * trial_baseline_m_) cause = FallbackCause::kGrowth;
+  else if (static_cast<double>(saturated_ticks_) * config_.period_s() >= config_.trial_saturation_s)
+    cause = FallbackCause::kSaturation;
+  if (cause == FallbackCause::kNone) return;
+  Controller* previous = trial_previous_;
+  control::carry_over(*active_, *previous);
+  last_fallback_from_id_.store(active_->id(), std::memory_order_relaxed);
+  retire_or_orphan(active_);
+  active_ = previous;
+  active_id_.store(active_->id(), std::memory_order_relaxed);
+  end_trial();
+  last_fallback_cause_.store(cause, std::memory_order_relaxed);
+  bump(fallbacks_);
+  flags |= kFlagFallback;
+}
+
+void RigLoop::step_controller(std::uint32_t& flags) noexcept {
+  if (!levitating_) {
+    u_.setZero();
+    last_step_ = StepStatus::kOk;
+    return;
+  }
+  for (int i = 0; i < kAxes; ++i) y_[i] = sensors_.displacement_m[static_cast<std::size_t>(i)];
+  StepStatus st = control::controller_step(*active_, y_, u_);
+  if (control::is_error(st)) {
+    trip(FaultCause::kControllerFault, flags);
+    st = control::controller_step(*active_, y_, u_);  // the safe PID now
+    if (control::is_error(st)) u_.setZero();
+  }
+  last_step_ = st;
+  if (st == StepStatus::kSaturated) flags |= kFlagSaturated;
+  flags |= kFlagLevitating;
+}
+
+double RigLoop::add_excitation(std::int64_t tick) noexcept {
   double excitation = 0.0;
   if (levitating_ && lifecycle() == LifecycleState::kLevitated) {
-    excitation = excitation_value(timing.tick);
+    excitation = excitation_value(tick);
     if (excitation != 0.0) u_[cmd_.excitation.channel] += excitation;
   } else if (slot_in_use_.load(std::memory_order_relaxed) != -1) {
     slot_in_use_.store(-1, std::memory_order_release);
   }
+  return excitation;
+}
 
-  // 6. Actuators. Speed goes to zero while a fault is latched.
+// Actuators. Speed goes to zero while a fault is latched or on an emergency
+// stop, and follows the ramp during a stop.
+void RigLoop::write_actuators(double t_s, std::uint32_t& flags) noexcept {
   const bool fault = lifecycle() == LifecycleState::kFault;
+  double speed = cmd_.speed_command_rad_s;
+  if (fault || cmd_.stop == StopMode::kEmergency) speed = 0.0;
+  else if (cmd_.stop == StopMode::kRamp) speed = std::fmin(speed, stop_ramp_rad_s_);
+  applied_speed_rad_s_ = speed;
   for (int i = 0; i < kAxes; ++i) currents_.current_A[static_cast<std::size_t>(i)] = u_[i];
-  currents_.speed_command_rad_s = fault ? 0.0 : cmd_.speed_command_rad_s;
+  currents_.speed_command_rad_s = speed;
   if (control::is_error(io_->write_currents(t_s, currents_))) {
     flags |= kFlagIoError;
     trip(FaultCause::kActuatorFault, flags);
   }
+}
 
-  // 7. Telemetry (drop + count when the daemon falls behind).
+// Telemetry (drop + count when the daemon falls behind).
+void RigLoop::publish(const TickTiming& timing, double t_s, double excitation, std::uint32_t flags) noexcept {
   TelemetryFrame f;
   f.tick = static_cast<std::uint64_t>(timing.tick);
   f.t_s = t_s;
@@ -275,10 +433,30 @@ void RigLoop::tick(const TickTiming& timing) noexcept {
   f.controller_id = active_->id();
   if (lifecycle() == LifecycleState::kFault) flags |= kFlagFault;
   if (armed_) flags |= kFlagArmed;
+  if (cmd_.stop != StopMode::kNone) flags |= kFlagStopping;
   f.status_flags = flags;
   f.lifecycle = lifecycle();
   f.fault_cause = fault_cause_.load(std::memory_order_relaxed);
   telemetry_->push(f);
+}
+
+void RigLoop::tick(const TickTiming& timing) noexcept {
+  if (lifecycle() == LifecycleState::kUnconfigured) return;
+  // Division, not * 1e-9: the quotient is correctly rounded, so t_s is the
+  // double nearest to k T (e.g. exactly the literal 1.2344 for k T = 1.2344 s).
+  const double t_s = static_cast<double>(timing.t_ns) / 1e9;
+  std::uint32_t flags = timing.overran ? kFlagOverrun : 0u;
+  bump(ticks_);
+  for (auto*& o : orphans_)
+    if (o != nullptr && mailbox_->retire(o)) o = nullptr;
+
+  apply_command(t_s);
+  take_swap(t_s, flags);
+  if (read_and_check(timing, t_s, flags)) watch_trial(t_s, flags);
+  step_controller(flags);
+  const double excitation = add_excitation(timing.tick);
+  write_actuators(t_s, flags);
+  publish(timing, t_s, excitation, flags);
 }
 
 }  // namespace amb::loop

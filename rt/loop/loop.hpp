@@ -30,7 +30,12 @@
 //    armed once the rotor has lifted off (all |x| < liftoff_arm_fraction *
 //    clearance); not lifted off within liftoff_timeout_s is a fault too;
 //  - over-current: |measured coil current| > amplifier_limit_A;
-//  - watchdog: watchdog_overruns consecutive overrunning ticks;
+//  - watchdog (deadline pacing, i.e. hardware): watchdog_overruns consecutive
+//    overrunning ticks, and -- when configured -- missed time: one gap between
+//    executed ticks longer than watchdog_max_gap_s (the current was held that
+//    long), or a missed fraction of periods over watchdog_window_s above
+//    watchdog_missed_fraction. Under simulated pacing (run_loop's
+//    Pacing::kSimulated) no period is ever missed in rig time, so it never trips;
 //  - invalid data: a backend error or a non-finite displacement or current;
 //  - the controller returning an error status.
 //
@@ -49,6 +54,27 @@
 // Exception: without a valid measurement no controller can act, so a sensor
 // fault sets the control currents to zero (the rotor lands on its touchdown
 // bearings, which is what they are for).
+//
+// Stop (LoopCommand::stop): kRamp ramps the speed set-point from the measured
+// speed down to zero at stop_decel_rad_s2 and delevitates once the shaft is
+// below rest_speed_rad_s; kEmergency delevitates at once (speed set-point
+// zero, control currents zero: the rotor lands on its touchdown bearings).
+// While a stop is commanded the loop does not lift off again; a command with
+// stop = kNone and levitate = true does.
+//
+// Trial window (trial_window_s > 0): after each swap the loop keeps the
+// controller it replaced (the last known-good one) and watches, before the
+// controller runs, the envelope of the bearing displacements (peak hold with
+// envelope_time_constant_s decay) and the controller's saturation. When the
+// envelope exceeds trial_orbit_fraction of the touchdown clearance, or grows
+// beyond trial_growth_factor times its value at the swap (floored at
+// trial_growth_floor_fraction of the clearance), or the output stays saturated
+// for trial_saturation_s, it falls back -- bumplessly, in the same tick -- to
+// the kept controller, retires the new one and counts a fallback with its
+// cause (LoopStatus, kFlagFallback). When the window ends quietly the kept
+// controller is retired. A trip during a trial hands over to the safe PID as
+// always. All of these default to off (0) so that campaigns and the CLI run
+// the loop exactly as before; ambd turns them on for the live rig.
 //
 // Threads: tick() runs on the loop thread only. configure() only while no
 // tick runs. command(), offer_controller(), collect_retired() and the
@@ -89,17 +115,45 @@ enum class FaultCause : std::uint8_t {
   kLiftoffTimeout,   ///< not lifted off within the timeout
 };
 
+/// Why a trial window fell back to the previous controller.
+enum class FallbackCause : std::uint8_t {
+  kNone = 0,
+  kOrbit,       ///< envelope beyond trial_orbit_fraction of the clearance
+  kGrowth,      ///< envelope grew beyond trial_growth_factor x its value at the swap
+  kSaturation,  ///< output saturated for trial_saturation_s
+};
+
+/// How the loop stops the rotor (LoopCommand::stop).
+enum class StopMode : std::uint8_t {
+  kNone = 0,
+  kRamp,       ///< ramp the speed down, delevitate at rest
+  kEmergency,  ///< delevitate now
+};
+
 [[nodiscard]] constexpr std::uint32_t fault_bit(FaultCause c) noexcept {
   return c == FaultCause::kNone ? 0u : (1u << static_cast<unsigned>(c));
 }
 const char* to_string(LifecycleState s) noexcept;
 const char* to_string(FaultCause c) noexcept;
+const char* to_string(FallbackCause c) noexcept;
+const char* to_string(StopMode m) noexcept;
 
 struct LoopConfig {
   std::int64_t period_ns = 100'000;     ///< 10 kHz
   double touchdown_clearance_m = 0.25e-3;
   double amplifier_limit_A = 3.0;
   int watchdog_overruns = 3;            ///< consecutive overruns that trip
+  double watchdog_max_gap_s = 0.0;      ///< a gap between executed ticks beyond this trips (0: off)
+  double watchdog_missed_fraction = 0.0;  ///< missed share of periods over the window that trips (0: off)
+  double watchdog_window_s = 0.1;       ///< window of watchdog_missed_fraction
+  double stop_decel_rad_s2 = 104.71975511965977;  ///< kRamp deceleration (1,000 rpm/s)
+  double rest_speed_rad_s = 3.141592653589793;    ///< kRamp delevitates below this (30 rpm)
+  double trial_window_s = 0.0;          ///< trial after each swap (0: off)
+  double trial_orbit_fraction = 0.6;    ///< of touchdown_clearance_m
+  double trial_growth_factor = 4.0;     ///< envelope / envelope at the swap
+  double trial_growth_floor_fraction = 0.04;  ///< of the clearance: floor of the swap-time envelope
+  double trial_saturation_s = 0.02;     ///< continuous saturation that falls back
+  double envelope_time_constant_s = 0.05;  ///< decay of the displacement peak hold
   double liftoff_arm_fraction = 0.5;    ///< touchdown interlock armed below this fraction of the clearance
   double liftoff_timeout_s = 1.0;
   std::size_t telemetry_capacity = 16384;  ///< frames (power of two), 1.6 s at 10 kHz
@@ -130,6 +184,7 @@ struct LoopCommand {
   double speed_command_rad_s = 0.0;
   std::uint64_t clear_fault_request = 0;  ///< increment to clear a latched fault
   Excitation excitation{};                 ///< validated by the loop: a bad one is ignored (kOff)
+  StopMode stop = StopMode::kNone;         ///< see the header; overrides levitate while set
 };
 
 /// status_flags bits of a TelemetryFrame.
@@ -142,6 +197,9 @@ enum TelemetryFlag : std::uint32_t {
   kFlagTripped = 1u << 5,     ///< an interlock tripped in this tick
   kFlagIoError = 1u << 6,     ///< a backend call failed in this tick
   kFlagArmed = 1u << 7,       ///< touchdown interlock armed
+  kFlagFallback = 1u << 8,    ///< a trial window fell back to the previous controller at this tick
+  kFlagTrial = 1u << 9,       ///< a trial window is running
+  kFlagStopping = 1u << 10,   ///< a stop (ramp or emergency) is commanded
 };
 
 /// One per tick, through the telemetry ring (drop + count when full).
@@ -166,6 +224,7 @@ struct TickTiming {
   std::int64_t t_ns = 0;              ///< k * period, since the start of the run
   std::uint32_t consecutive_overruns = 0;
   bool overran = false;               ///< the previous executed tick overran
+  std::int64_t missed_periods = 0;    ///< deadlines skipped just before this tick
 };
 
 /// Thread-safe snapshot for /health.
@@ -175,6 +234,13 @@ struct LoopStatus {
   std::uint32_t fault_bits = 0;
   std::uint32_t active_controller_id = 0;
   std::uint64_t ticks = 0, swaps = 0, trips = 0, telemetry_dropped = 0;
+  std::uint64_t fallbacks = 0;
+  FallbackCause last_fallback_cause = FallbackCause::kNone;
+  std::uint32_t last_fallback_from_id = 0;  ///< the controller the last fallback retired
+  bool trial_active = false;
+  std::uint32_t trial_previous_id = 0;      ///< the kept controller while a trial runs
+  double trial_remaining_s = 0.0;
+  StopMode stop = StopMode::kNone;
 };
 
 class RigLoop {
@@ -229,6 +295,17 @@ class RigLoop {
 
  private:
   void trip(FaultCause cause, std::uint32_t& flags) noexcept;
+  void apply_command(double t_s) noexcept;
+  void take_swap(double t_s, std::uint32_t& flags) noexcept;
+  [[nodiscard]] bool read_and_check(const TickTiming& timing, double t_s, std::uint32_t& flags) noexcept;
+  void check_watchdog(const TickTiming& timing, std::uint32_t& flags) noexcept;
+  void watch_trial(double t_s, std::uint32_t& flags) noexcept;
+  void step_controller(std::uint32_t& flags) noexcept;
+  [[nodiscard]] double add_excitation(std::int64_t tick) noexcept;
+  void write_actuators(double t_s, std::uint32_t& flags) noexcept;
+  void publish(const TickTiming& timing, double t_s, double excitation, std::uint32_t flags) noexcept;
+  void retire_or_orphan(control::Controller* c) noexcept;
+  void end_trial() noexcept;
   [[nodiscard]] double excitation_value(std::int64_t k) noexcept;
   void set_lifecycle(LifecycleState s) noexcept { lifecycle_.store(s, std::memory_order_relaxed); }
   [[nodiscard]] LifecycleState lifecycle() const noexcept { return lifecycle_.load(std::memory_order_relaxed); }
@@ -240,7 +317,7 @@ class RigLoop {
   IoBackend* io_ = nullptr;
   std::unique_ptr<control::Controller> safe_;
   control::Controller* active_ = nullptr;  // == safe_.get() or owned by the loop
-  control::Controller* orphan_ = nullptr;  // retired but the queue was full (never expected)
+  std::array<control::Controller*, 4> orphans_{};  // retired but the queue was full (never expected)
   std::unique_ptr<ControllerMailbox> mailbox_;
   std::unique_ptr<bridge::SpscRing<TelemetryFrame>> telemetry_;
   std::array<std::vector<double>, 2> excitation_tables_{};
@@ -252,6 +329,15 @@ class RigLoop {
   std::uint64_t clear_seen_ = 0;
   bool levitating_ = false;
   bool armed_ = false;
+  StopMode stop_seen_ = StopMode::kNone;
+  double stop_ramp_rad_s_ = 0.0;
+  double applied_speed_rad_s_ = 0.0;
+  double watchdog_missed_ = 0.0;            // decaying count of missed periods
+  double envelope_m_ = 0.0, envelope_decay_ = 0.0;
+  control::Controller* trial_previous_ = nullptr;  // kept while a trial runs (may be safe_)
+  double trial_end_s_ = 0.0, trial_baseline_m_ = 0.0;
+  std::int64_t saturated_ticks_ = 0;
+  StepStatus last_step_ = StepStatus::kOk;
   double liftoff_deadline_s_ = 0.0;
   SensorFrame sensors_{};
   CurrentFrame currents_{};
@@ -262,7 +348,12 @@ class RigLoop {
   std::atomic<FaultCause> fault_cause_{FaultCause::kNone};
   std::atomic<std::uint32_t> fault_bits_{0};
   std::atomic<std::uint32_t> active_id_{0};
-  std::atomic<std::uint64_t> ticks_{0}, swaps_{0}, trips_{0};
+  std::atomic<std::uint64_t> ticks_{0}, swaps_{0}, trips_{0}, fallbacks_{0};
+  std::atomic<FallbackCause> last_fallback_cause_{FallbackCause::kNone};
+  std::atomic<std::uint32_t> last_fallback_from_id_{0}, trial_previous_id_{0};
+  std::atomic<bool> trial_active_{false};
+  std::atomic<double> trial_remaining_s_{0.0};
+  std::atomic<StopMode> stop_mode_{StopMode::kNone};
 };
 
 // ---------------------------------------------------------------------------
@@ -277,7 +368,22 @@ struct LoopStats {
   std::atomic<std::uint64_t> missed_periods{0};   ///< deadlines skipped
   std::atomic<std::uint32_t> consecutive_overruns{0};
   std::atomic<std::uint32_t> max_consecutive_overruns{0};
+  /// Pacing::kSimulated: how far rig time has fallen behind wall time in
+  /// total (ns), and the ticks that ended late. Real-time factor over an
+  /// interval = rig time advanced / (rig time advanced + lag added).
+  std::atomic<std::int64_t> lag_ns{0};
+  std::atomic<std::uint64_t> late_ticks{0};
 };
+
+/// How run_loop treats a tick that ends after the next deadline.
+///  - kDeadline (hardware): the rig's time is wall time; skip the deadlines
+///    already past (the held current covered them) and tell the body, whose
+///    watchdog judges it.
+///  - kSimulated (a simulated rig in real time): rig time advances one tick
+///    per computed tick; when the host is late the next deadline is moved to
+///    now, rig time falls behind wall time (LoopStats::lag_ns) and no period
+///    is ever missed, so the host's scheduling never becomes physics.
+enum class Pacing : std::uint8_t { kDeadline, kSimulated };
 
 struct RunSummary {
   std::int64_t ticks_executed = 0;
@@ -292,7 +398,8 @@ struct RunSummary {
 /// Body needs `void tick(const TickTiming&) noexcept`. Never allocates.
 template <class Clock, class Body>
 RunSummary run_loop(Clock& clock, Body& body, std::int64_t period_ns, std::int64_t n_ticks, LoopStats& stats,
-                    const std::atomic<bool>* stop = nullptr, std::int64_t first_tick = 0) noexcept {
+                    const std::atomic<bool>* stop = nullptr, std::int64_t first_tick = 0,
+                    Pacing pacing = Pacing::kDeadline) noexcept {
   auto bump = [](auto& a, auto by) { a.store(a.load(std::memory_order_relaxed) + by, std::memory_order_relaxed); };
   RunSummary r;
   r.start_ns = clock.now_ns();
@@ -301,23 +408,34 @@ RunSummary run_loop(Clock& clock, Body& body, std::int64_t period_ns, std::int64
   const std::int64_t end_tick = first_tick + n_ticks;
   std::uint32_t consecutive = 0;
   bool overran = false;
+  std::int64_t missed_before = 0;
   while (k < end_tick) {
     if (stop != nullptr && stop->load(std::memory_order_relaxed)) break;
     clock.sleep_until(next);
     stats.wake_latency_ns.record(clock.now_ns() - next);
     const std::int64_t c0 = monotonic_now_ns();
-    body.tick(TickTiming{k, k * period_ns, consecutive, overran});
+    body.tick(TickTiming{k, k * period_ns, consecutive, overran, missed_before});
     stats.compute_ns.record(monotonic_now_ns() - c0);
     bump(stats.ticks, std::uint64_t{1});
     ++r.ticks_executed;
     ++k;
     next += period_ns;
+    missed_before = 0;
     const std::int64_t now = clock.now_ns();
+    if (pacing == Pacing::kSimulated) {
+      if (now > next) {
+        bump(stats.lag_ns, now - next);
+        bump(stats.late_ticks, std::uint64_t{1});
+        next = now;
+      }
+      continue;
+    }
     if (now > next) {
       // Late for the next deadline: skip every deadline already in the past.
       const std::int64_t missed = (now - next + period_ns - 1) / period_ns;
       k += missed;
       next += missed * period_ns;
+      missed_before = missed;
       ++consecutive;
       overran = true;
       bump(stats.overruns, std::uint64_t{1});
@@ -346,12 +464,13 @@ struct RealtimeRun {
 /// before the first tick (thread creation, policy report).
 template <class Body>
 RealtimeRun run_realtime(Body& body, std::int64_t period_ns, std::int64_t n_ticks, const RtPolicyRequest& policy,
-                         LoopStats& stats, const std::atomic<bool>* stop = nullptr) {
+                         LoopStats& stats, const std::atomic<bool>* stop = nullptr,
+                         Pacing pacing = Pacing::kDeadline) {
   RealtimeRun out;
   std::thread t([&] {
     out.policy = apply_rt_policy(policy);
     MonotonicClock clock;
-    out.summary = run_loop(clock, body, period_ns, n_ticks, stats, stop);
+    out.summary = run_loop(clock, body, period_ns, n_ticks, stats, stop, 0, pacing);
   });
   t.join();
   return out;

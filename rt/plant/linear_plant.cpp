@@ -228,6 +228,13 @@ void LinearPlant::reset() noexcept {
   if (y_.size() > 0) y_.setZero();
 }
 
+void LinearPlant::land() noexcept {
+  x_.setZero();
+  w_.setZero();
+  coil_held_.fill(0.0);
+  if (y_.size() > 0) y_.setZero();
+}
+
 void LinearPlant::set_modal_state(const Vec& r, const Vec& r_dot) {
   if (r.size() != n_ || r_dot.size() != n_) throw ConfigError("/state", "r and r' must have n_modes entries");
   x_.setZero();

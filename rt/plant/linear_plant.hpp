@@ -75,6 +75,9 @@ class LinearPlant {
 
   /// Zero state, t = 0, theta = 0.
   void reset() noexcept;
+  /// The rotor caught at rest (touchdown bearings): every state zero, while
+  /// time, rotor angle and speed go on. RT-safe (no allocation).
+  void land() noexcept;
   /// Sets r and r' (generalised coordinates, size n each); lag states zero.
   /// Throws ConfigError on a size mismatch. Not for the RT path.
   void set_modal_state(const Vec& r, const Vec& r_dot);

@@ -154,12 +154,14 @@ class Rest(unittest.TestCase):
         run = start_run({"kind": "record", "params": {"seconds": 0.3, "rate_hz": 50}})
         self.assertEqual(wait_run(run)["state"], "completed")
         controller = op("GET", "/api/v1/controllers?limit=500")[2]["items"][-1]["id"]  # the safe PID
+        activation = op("POST", "/api/v1/controllers/%d/activate" % controller, {})[2]["activation_id"]
         checked = 0
         for path, ops in doc["paths"].items():
             for method in ops:
                 p = path
                 if "{id}" in p:
-                    i = model if p.startswith("/api/v1/models") else run if p.startswith("/api/v1/runs") else controller
+                    i = (model if p.startswith("/api/v1/models") else run if p.startswith("/api/v1/runs")
+                         else activation if p.startswith("/api/v1/activations") else controller)
                     p = p.replace("{id}", str(i))
                 st, _, r = op(method.upper(), p, {} if method == "post" else None)
                 self.assertNotIn(st, (404, 405), "%s %s -> %s %s" % (method, p, st, r))
@@ -213,6 +215,10 @@ class RunsOverWebSocket(unittest.TestCase):
             st, _, c = op("GET", "/api/v1/controllers/%d" % cid)
             self.assertEqual((st, c["run_id"]), (200, run))
             st, _, rig = op("POST", "/api/v1/controllers/%d/activate" % cid)
+            if st == 409 and rig.get("overridable"):  # issue 12: zone C needs an operator override
+                self.assertEqual(rig["reason"], "iso14839_zone_C", rig)
+                st, _, rig = op("POST", "/api/v1/controllers/%d/activate" % cid,
+                                {"override": {"reason": "integration test: LQG2 zone C"}})
             self.assertEqual(st, 200, rig)
             self.assertEqual(rig["active_controller"]["id"], cid)
             wait_until(lambda: [m for m in w.of("rig_state") if m["state"]["active_controller"]["id"] == cid], 10)

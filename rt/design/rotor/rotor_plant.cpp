@@ -157,6 +157,70 @@ StabilisedPlant pid_stabilised(const PlanePlant& p, const std::vector<PidAxis>& 
   return s;
 }
 
+namespace {
+
+// The rotor in a pseudo-modal basis at speed, current commands [x..., y...]
+// -> sensor displacements [x..., y...] (first-order form, gyroscopics at w).
+struct ProjectedRotor {
+  Mat T, Mr, Kr, Cr, Gr, Bq, Cq;
+  Eigen::LLT<Mat> llt;
+
+  ProjectedRotor(const model::FemModel& m, int basis_modes) {
+    const auto b = model::Boundary::AmbLevitated;
+    T = model::pseudo_modal_basis(m, b, basis_modes);
+    Mr = T.transpose() * m.M * T;
+    Kr = T.transpose() * m.K(b) * T;
+    Cr = T.transpose() * m.C(b) * T;
+    Gr = T.transpose() * m.G * T;
+    llt.compute(Mr);
+    Bq = T.transpose() * m.amb_current_input();
+    Cq = m.displacement_output(m.amb_sensor_nodes) * T;
+  }
+
+  [[nodiscard]] StateSpace at(double w) const {
+    const Eigen::Index nb = T.cols(), ni = Bq.cols(), no = Cq.rows();
+    StateSpace r;
+    r.A = Mat::Zero(2 * nb, 2 * nb);
+    r.A.topRightCorner(nb, nb).setIdentity();
+    r.A.bottomLeftCorner(nb, nb) = -llt.solve(Kr);
+    r.A.bottomRightCorner(nb, nb) = -llt.solve(Cr + w * Gr);
+    r.B = Mat::Zero(2 * nb, ni);
+    r.B.bottomRows(nb) = llt.solve(Bq);
+    r.C = Mat::Zero(no, 2 * nb);
+    r.C.leftCols(nb) = Cq;
+    r.D = Mat::Zero(no, ni);
+    return r;
+  }
+};
+
+}  // namespace
+
+std::vector<DiscreteStateSpace> plants_at_speeds(const model::FemModel& m, const DigitalLoop& l,
+                                                 const std::vector<double>& omegas_rad_s, int basis_modes) {
+  validate(l);
+  const Eigen::Index na = static_cast<Eigen::Index>(m.amb_actuator_nodes.size());
+  const ProjectedRotor rotor(m, basis_modes);
+  std::vector<DiscreteStateSpace> out;
+  for (double w : omegas_rad_s) {
+    if (!std::isfinite(w) || w < 0) throw ConfigError("/speed", "must be finite and >= 0");
+    DiscreteStateSpace p =
+        c2d_zoh_delay(chain(rotor.at(w), l, 2 * na, false), l.ts_s, l.computation_delay_samples * l.ts_s);
+    for (const char* plane : {"x", "y"}) {
+      for (Eigen::Index i = 0; i < na; ++i) {
+        p.input_names.push_back("i_cmd_amb" + std::to_string(i + 1) + plane);
+        p.output_names.push_back("y_sensor" + std::to_string(i + 1) + plane);
+      }
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+DiscreteStateSpace plant_at_speed(const model::FemModel& m, const DigitalLoop& l, double omega_rad_s,
+                                  int basis_modes) {
+  return plants_at_speeds(m, l, {omega_rad_s}, basis_modes).front();
+}
+
 model::CampbellResult closed_loop_campbell(const model::FemModel& m, const DigitalLoop& l,
                                            const std::vector<PidAxis>& pid, const std::vector<double>& speeds_rpm,
                                            int n_branches, int basis_modes) {
@@ -164,38 +228,22 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& m, const Digit
   const Eigen::Index na = static_cast<Eigen::Index>(m.amb_actuator_nodes.size());
   if (static_cast<Eigen::Index>(pid.size()) != na)
     throw ConfigError("/pid", "needs one PID per AMB (" + std::to_string(na) + ")");
-  const auto b = model::Boundary::AmbLevitated;
-  const Mat T = model::pseudo_modal_basis(m, b, basis_modes);
-  const Eigen::Index nb = T.cols();
-  const Mat Mr = T.transpose() * m.M * T;
-  const Mat Kr = T.transpose() * m.K(b) * T, Cr = T.transpose() * m.C(b) * T, Gr = T.transpose() * m.G * T;
-  Eigen::LLT<Mat> llt(Mr);
-  const Mat Bq = T.transpose() * m.amb_current_input();          // nb x 2na
-  const Mat Cq = m.displacement_output(m.amb_sensor_nodes) * T;  // 2na x nb
+  const ProjectedRotor rotor(m, basis_modes);
+  const Eigen::Index nb = rotor.T.cols();
   std::vector<PidAxis> axes = pid;
   axes.insert(axes.end(), pid.begin(), pid.end());  // [1x, 2x, 1y, 2y]
   const StateSpace C = pid_continuous(axes);
   // State offset of the rotor inside chain(): delays then amplifiers.
   const Eigen::Index n_front = 2 * na * l.pade_order + 2 * na;
   return model::track_campbell(speeds_rpm, n_branches, [&](double w) {
-    StateSpace r;
-    r.A = Mat::Zero(2 * nb, 2 * nb);
-    r.A.topRightCorner(nb, nb).setIdentity();
-    r.A.bottomLeftCorner(nb, nb) = -llt.solve(Kr);
-    r.A.bottomRightCorner(nb, nb) = -llt.solve(Cr + w * Gr);
-    r.B = Mat::Zero(2 * nb, 2 * na);
-    r.B.bottomRows(nb) = llt.solve(Bq);
-    r.C = Mat::Zero(2 * na, 2 * nb);
-    r.C.leftCols(nb) = Cq;
-    r.D = Mat::Zero(2 * na, 2 * na);
-    const StateSpace loop = feedback(chain(r, l, 2 * na, true), C, -1);
+    const StateSpace loop = feedback(chain(rotor.at(w), l, 2 * na, true), C, -1);
     Eigen::EigenSolver<Mat> es(loop.A, true);
     if (es.info() != Eigen::Success) throw NumericError("closed_loop_campbell: eigensolver failed");
     std::vector<model::DampedMode> modes;
     for (Eigen::Index j = 0; j < loop.A.rows(); ++j) {
       const cdouble lam = es.eigenvalues()(j);
       if (lam.imag() <= 0) continue;
-      const CVec q = T.cast<cdouble>() * es.eigenvectors().col(j).segment(n_front, nb);
+      const CVec q = rotor.T.cast<cdouble>() * es.eigenvectors().col(j).segment(n_front, nb);
       if (q.norm() < 1e-12 * es.eigenvectors().col(j).norm()) continue;  // no rotor motion
       modes.push_back(model::make_mode(m, lam, q));
     }

@@ -79,6 +79,20 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& model, const D
                                            const std::vector<double>& speeds_rpm, int n_branches,
                                            int basis_modes = 24);
 
+/// The two-plane design plant at spin speed omega: current commands
+/// [1x, 2x, 1y, 2y] (AMB order within each plane) -> measured sensors in the
+/// same order, with the gyroscopic coupling of the planes, the amplifier and
+/// sensor lags, and the hold plus the loop's fractional computation delay
+/// discretised exactly (as plane_plant's discrete form). The rotor is
+/// projected on `basis_modes` pseudo-modes (model::pseudo_modal_basis). This
+/// is what a controller swap is checked against at speed: the per-plane plant
+/// leaves out the gyroscopics that split forward and backward whirl.
+DiscreteStateSpace plant_at_speed(const model::FemModel& model, const DigitalLoop& loop, double omega_rad_s,
+                                  int basis_modes = 24);
+/// The same at several speeds, sharing one pseudo-modal basis.
+std::vector<DiscreteStateSpace> plants_at_speeds(const model::FemModel& model, const DigitalLoop& loop,
+                                                 const std::vector<double>& omegas_rad_s, int basis_modes = 24);
+
 /// Default decentralised PID for the paper rig (one entry per AMB), and the
 /// loop it was tuned for. See docs/PAPER_RIG.md for how it was chosen.
 std::vector<PidAxis> paper_rig_pid();

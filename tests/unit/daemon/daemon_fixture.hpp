@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <string>
 #include <thread>
@@ -37,7 +38,9 @@ struct DaemonFixture {
     // SCHED_OTHER on a shared 2-core machine overruns in bursts; the tests
     // are about the daemon, not about this machine's latency.
     ro.watchdog_overruns = 100000;
+    events = std::make_unique<EventLog>(store, hub);
     rig = std::make_unique<LiveRig>(ro, hub);
+    rig->set_event_log(events.get());
     nlohmann::json file = codec::run_design_command("design-pid", nlohmann::json{{"preset", "paper-rig"}});
     const auto safe = store.insert_controller("PID (paper rig, safe)", "pid", file, std::nullopt);
     safe_id = safe.at("id").get<std::int64_t>();
@@ -46,11 +49,14 @@ struct DaemonFixture {
     ServiceOptions so;
     so.auth_required = auth;
     so.web_dir = AMB_SOURCE_DIR "/web";
-    services = std::make_unique<Services>(Services{store, *runs, *rig, hub, so});
+    activation = std::make_unique<ActivationService>(*rig, events.get(), app::paper_rig_profile());
+    services = std::make_unique<Services>(Services{store, *runs, *rig, hub, so, events.get(), activation.get()});
   }
   ~DaemonFixture() {
+    activation.reset();
     runs->shutdown(std::chrono::seconds(10));
     rig->stop();
+    events->flush();
   }
 
   Response call(const std::string& method, const std::string& target, const std::string& body = "",
@@ -62,7 +68,13 @@ struct DaemonFixture {
     r.headers = std::move(headers);
     r.body = body;
     if (!body.empty() && !r.headers.count("content-type")) r.headers["content-type"] = "application/json";
-    return router.handle(r, *services);
+    Response resp = router.handle(r, *services);
+    if (!resp.defer) return resp;
+    // A deferred response (activation): as the server does, but this caller waits.
+    auto done = std::make_shared<std::promise<Response>>();
+    auto f = done->get_future();
+    resp.defer([done](Response out) { done->set_value(std::move(out)); });
+    return f.get();
   }
   nlohmann::json call_json(const std::string& method, const std::string& target, const std::string& body = "",
                            std::map<std::string, std::string> headers = {}) {
@@ -83,8 +95,10 @@ struct DaemonFixture {
 
   Store store;
   StreamHub hub;
+  std::unique_ptr<EventLog> events;
   std::unique_ptr<LiveRig> rig;
   std::unique_ptr<RunManager> runs;
+  std::unique_ptr<ActivationService> activation;
   std::unique_ptr<Services> services;
   Router router;
   std::int64_t safe_id = 0;

@@ -167,7 +167,15 @@ TEST(Router, DesignRunsStoreControllersAndActivationChecksStability) {
   const json c = d.call_json("GET", "/api/v1/controllers/" + std::to_string(cid));
   EXPECT_EQ(c.at("run_id"), id);
   EXPECT_EQ(c.at("file").at("format"), "amb-controller/1");
+  // Issue 12: zone C (LQG2's 420 Hz peak) needs an operator override with a reason.
   auto act = d.call("POST", "/api/v1/controllers/" + std::to_string(cid) + "/activate");
+  if (act.status == 409) {
+    const json np = json::parse(act.body);
+    ASSERT_EQ(np.at("reason"), "iso14839_zone_C") << act.body;
+    EXPECT_EQ(np.at("overridable"), true);
+    act = d.call("POST", "/api/v1/controllers/" + std::to_string(cid) + "/activate",
+                 R"({"override":{"reason":"unit test: zone C accepted"}})");
+  }
   ASSERT_EQ(act.status, 200) << act.body;
   EXPECT_EQ(json::parse(act.body).at("active_controller").at("id"), cid);
 

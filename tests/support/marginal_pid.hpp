@@ -1,0 +1,48 @@
+// A "marginal" PID for the activation tests: the paper rig's PID with kp
+// scaled so that the loop is stable with one rig model and unstable with
+// another (more negative magnet stiffness needs more proportional gain).
+// Found by bisection on the closed-loop pole modulus at rest with the
+// two-plane plant (the same plant the activation check uses); the tests then
+// confirm the verdicts with the full check and, independently, on the
+// simulated rig.
+#pragma once
+
+#include <optional>
+
+#include "app/activation.hpp"
+#include "rt/design/checks.hpp"
+
+namespace amb::testing {
+
+inline codec::ControllerFile scaled_paper_pid(double kp_scale) {
+  codec::ControllerFile f;
+  f.kind = "pid";
+  f.name = "PID kp x" + std::to_string(kp_scale);
+  f.pid = design::rotor::paper_rig_pid();
+  for (auto& p : f.pid) p.kp *= kp_scale;
+  return f;
+}
+
+inline bool stable_at_rest(const app::RigProfile& profile, double kp_scale) {
+  const auto plant = design::rotor::plant_at_speed(profile.fem(), profile.loop, 0.0, profile.basis_modes);
+  return design::closed_loop_stability(plant, app::two_plane_controller(scaled_paper_pid(kp_scale), 2)).stable;
+}
+
+/// Smallest kp scale in (lo, hi] that is stable at rest on `profile`, to 1e-3.
+inline double min_stable_kp_scale(const app::RigProfile& profile, double lo = 0.02, double hi = 1.0) {
+  for (int i = 0; i < 20; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (stable_at_rest(profile, mid) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+/// A kp scale stable at rest on `good`, unstable on `bad` (the geometric mean
+/// of the two thresholds), or nullopt when `bad` does not need more gain.
+inline std::optional<double> marginal_kp_scale(const app::RigProfile& good, const app::RigProfile& bad) {
+  const double g = min_stable_kp_scale(good), b = min_stable_kp_scale(bad);
+  if (!(b > g * 1.02)) return std::nullopt;
+  return std::sqrt(g * b);
+}
+
+}  // namespace amb::testing

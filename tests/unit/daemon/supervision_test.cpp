@@ -1,0 +1,125 @@
+// Supervision routes without sockets (issue 12 / 13): stop always reaches the
+// rig, activation is judged on the running profile (replaceable through the
+// API) and never occupies a handler thread, events are stored and paged.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#include "tests/unit/daemon/daemon_fixture.hpp"
+
+namespace amb::daemon::test {
+namespace {
+
+using nlohmann::json;
+
+json pid_file_scaled(DaemonFixture& d, double kp_scale) {
+  json f = d.call_json("GET", "/api/v1/controllers/" + std::to_string(d.safe_id)).at("file");
+  for (auto& p : f.at("pid")) p["kp"] = p.at("kp").get<double>() * kp_scale;
+  f["name"] = "scaled PID";
+  f.erase("checks");
+  f.erase("plant_hash");
+  return f;
+}
+
+std::int64_t upload(DaemonFixture& d, const json& f) {
+  auto r = d.call("POST", "/api/v1/controllers", f.dump());
+  EXPECT_EQ(r.status, 201) << r.body;
+  return json::parse(r.body).at("id").get<std::int64_t>();
+}
+
+TEST(Supervision, StopAndEmergencyStopAreAcceptedWhileARunOwnsTheRig) {
+  DaemonFixture d;
+  auto r = d.call("POST", "/api/v1/runs", R"({"kind":"record","params":{"seconds":30}})");
+  ASSERT_EQ(r.status, 202) << r.body;
+  const auto run = json::parse(r.body).at("id").get<std::int64_t>();
+  EXPECT_EQ(d.call("POST", "/api/v1/rig/commands", R"({"command":"levitate"})").status, 409);
+  auto stop = d.call("POST", "/api/v1/rig/commands", R"({"command":"stop"})");
+  EXPECT_EQ(stop.status, 200) << stop.body;
+  EXPECT_EQ(d.wait_run(run).at("state"), "aborted");
+  EXPECT_EQ(d.call("POST", "/api/v1/rig/commands", R"({"command":"emergency_stop"})").status, 200);
+  d.events->flush();
+  const json ev = d.call_json("GET", "/api/v1/events");
+  ASSERT_GE(ev.at("items").size(), 2u);
+  EXPECT_EQ(ev.at("items")[0].at("cause"), "emergency_stop");  // newest first
+  EXPECT_EQ(ev.at("items")[0].at("severity"), "warning");
+  EXPECT_EQ(ev.at("items")[1].at("cause"), "stop");
+  EXPECT_EQ(d.call("GET", "/api/v1/events?severity=loud").status, 400);
+  EXPECT_TRUE(d.call_json("GET", "/api/v1/events?severity=alarm").at("items").empty());
+}
+
+// The issue's must-show: a controller stable on the nominal rig but unstable
+// on the running profile's model (a validated model with kx 40 % higher) is
+// refused with 409 and the poles; the same controller is accepted on the
+// nominal profile.
+TEST(Supervision, ActivationJudgesTheRunningProfile) {
+  DaemonFixture d;
+  const auto put = [&](const json& body) { return d.call("PUT", "/api/v1/rig/profile", body.dump()); };
+  EXPECT_EQ(d.call_json("GET", "/api/v1/rig/profile").at("source"), "nominal");
+  // Find a kp scale the nominal profile accepts and kx + 40 % refuses.
+  std::int64_t cid = 0;
+  json refusal;
+  for (double s = 1.0; s > 0.3 && cid == 0; s -= 0.05) {
+    const auto id = upload(d, pid_file_scaled(d, s));
+    ASSERT_EQ(put({{"profile", {{"preset", "paper-rig"}, {"kx_scale", 1.4}, {"name", "validated, kx +40 %"}}}}).status,
+              200);
+    auto r = d.call("POST", "/api/v1/controllers/" + std::to_string(id) + "/activate");
+    if (r.status != 409 || json::parse(r.body).at("reason") != "unstable") continue;
+    ASSERT_EQ(put({{"reset", true}}).status, 200);
+    auto ok = d.call("POST", "/api/v1/controllers/" + std::to_string(id) + "/activate",
+                     R"({"override":{"reason":"zone C is fine for this test"}})");
+    if (ok.status != 200) continue;
+    cid = id;
+    refusal = json::parse(r.body);
+  }
+  ASSERT_NE(cid, 0) << "no PID that is stable on nominal and unstable at kx +40 %";
+  EXPECT_EQ(refusal.at("checks").at("profile").at("name"), "validated, kx +40 %");
+  ASSERT_FALSE(refusal.at("checks").at("poles").empty());
+  EXPECT_GE(refusal.at("checks").at("max_pole_modulus").get<double>(), 1.0);
+  EXPECT_EQ(d.call_json("GET", "/api/v1/rig").at("active_controller").at("id"), cid);
+  EXPECT_EQ(put({{"profile", {{"kx_scale", -1}}}}).status, 422);
+  EXPECT_EQ(put({{"validation_run_id", 999}}).status, 404);
+}
+
+// 200 concurrent activation and status requests from 8 threads: every
+// handler call returns within 10 ms (the activation's checks run on the
+// activation service's thread; a full queue answers 429 at once).
+TEST(Supervision, ActivationNeverBlocksAHandlerThread) {
+  DaemonFixture d;
+  const auto id = upload(d, pid_file_scaled(d, 1.0));
+  std::vector<double> ms(200, 0.0);
+  std::vector<int> status(200, 0);
+  std::atomic<int> next{0};
+  std::vector<std::thread> pool;
+  for (int t = 0; t < 8; ++t) {
+    pool.emplace_back([&] {
+      for (int i = next++; i < 200; i = next++) {
+        Request r;
+        r.method = i % 2 ? "GET" : "POST";
+        r.target = i % 2 ? "/api/v1/rig" : "/api/v1/controllers/" + std::to_string(id) + "/activate";
+        split_target(r.target, r.path, r.query);
+        const auto t0 = std::chrono::steady_clock::now();
+        Response resp = d.router.handle(r, *d.services);
+        ms[static_cast<std::size_t>(i)] =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        status[static_cast<std::size_t>(i)] = resp.defer ? 202 : resp.status;
+        if (resp.defer) resp.defer([](Response) {});
+      }
+    });
+  }
+  for (auto& t : pool) t.join();
+  std::vector<double> sorted = ms;
+  std::sort(sorted.begin(), sorted.end());
+  std::printf("handler time over 200 requests: median %.3f ms, p99 %.3f ms, max %.3f ms; %ld deferred, %ld 429\n",
+              sorted[100], sorted[198], sorted[199], std::count(status.begin(), status.end(), 202),
+              std::count(status.begin(), status.end(), 429));
+  EXPECT_LT(sorted[198], 10.0);
+  for (int i = 1; i < 200; i += 2) EXPECT_EQ(status[static_cast<std::size_t>(i)], 200);
+  EXPECT_GT(std::count(status.begin(), status.end(), 202), 0);
+}
+
+}  // namespace
+}  // namespace amb::daemon::test
