@@ -130,8 +130,19 @@ def main():
             ctrl[preset] = run["controller_id"]
         # Swap each onto the running rig (refused if it would be unstable), then back to the PID.
         c.request("POST", "/api/v1/rig/commands", {"command": "levitate"})
+        # ambd checks each on the running rig's model; zone C needs an explicit
+        # override with a reason, which ambd logs. The paper flow's LQGs are
+        # zone C by design (docs/PAPER_RIG.md), so this script says so.
         for k in ("LQG1", "LQG2", "PID"):
-            _, _, state = c.request("POST", f"/api/v1/controllers/{ctrl[k]}/activate")
+            try:
+                _, _, state = c.request("POST", f"/api/v1/controllers/{ctrl[k]}/activate", {})
+            except ApiError as e:
+                if '"overridable": true' not in str(e):
+                    raise
+                c.log(f"{k} needs an override: {e}")
+                reason = f"lab_paper.py: {k} of the paper flow is ISO 14839-3 zone C by design (docs/PAPER_RIG.md)"
+                _, _, state = c.request("POST", f"/api/v1/controllers/{ctrl[k]}/activate",
+                                        {"override": {"reason": reason}})
             c.log(f"activated {k}: rig {state.get('lifecycle')}, active {state.get('active_controller')}")
         # Run-ups; Table 3 of the LQG runs read at the PID's resonances (the same modes).
         rows = []

@@ -25,6 +25,16 @@ ActivationService::~ActivationService() {
 json ActivationService::submit(std::int64_t controller_id, const std::string& name, const json& file,
                                std::optional<std::string> override_reason,
                                std::function<void(const json&)> on_done) {
+  auto refuse_if_full = [this] {
+    if (queue_.size() >= options_.max_queued)
+      throw ApiError(429, "Too many activations",
+                     std::to_string(queue_.size()) + " activations are waiting for their checks; try again shortly",
+                     "", {{"retry_after_s", 1}});
+  };
+  {
+    std::lock_guard lock(mutex_);
+    refuse_if_full();  // before any parsing: a burst is refused cheaply
+  }
   auto job = std::make_shared<Job>();
   job->on_done = std::move(on_done);
   job->controller_id = controller_id;
@@ -34,10 +44,7 @@ json ActivationService::submit(std::int64_t controller_id, const std::string& na
   job->created_at = utc_now();
   {
     std::lock_guard lock(mutex_);
-    if (queue_.size() >= options_.max_queued)
-      throw ApiError(429, "Too many activations",
-                     std::to_string(queue_.size()) + " activations are waiting for their checks; try again shortly",
-                     "", {{"retry_after_s", 1}});
+    refuse_if_full();
     job->id = next_id_++;
     jobs_[job->id] = job;
     queue_.push_back(job);

@@ -1,5 +1,13 @@
 #include "daemon/storage/store.hpp"
 
+// GCC 12 reports -Wmaybe-uninitialized inside std::variant's copy for
+// initializer lists of SqlValue that mix alternatives (a known false positive
+// of its inliner, e.g. GCC bug 107138); which function it fires on depends on
+// inlining decisions elsewhere in this file.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
 #include <sodium.h>
 
 #include <cstring>
@@ -109,9 +117,22 @@ json Store::insert_controller(const std::string& name, const std::string& kind, 
 }
 
 std::optional<json> Store::controller(std::int64_t id, bool with_file) {
+  // Controllers never change once stored: the ones read with their file are
+  // kept, so an activation (a control action) does not queue behind the
+  // database writer's commits.
+  if (with_file) {
+    std::lock_guard lock(controller_cache_mutex_);
+    if (auto it = controller_cache_.find(id); it != controller_cache_.end()) return it->second;
+  }
   auto rows = db_.query("SELECT * FROM controllers WHERE id = ?", {id});
   if (rows.empty()) return std::nullopt;
-  return controller_json(rows.front(), with_file);
+  json c = controller_json(rows.front(), with_file);
+  if (with_file) {
+    std::lock_guard lock(controller_cache_mutex_);
+    if (controller_cache_.size() >= 256) controller_cache_.clear();
+    controller_cache_.emplace(id, c);
+  }
+  return c;
 }
 
 std::optional<json> Store::controller_by_name(const std::string& name) {

@@ -9,7 +9,9 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -109,6 +111,8 @@ class Store {
 
  private:
   Database db_;
+  std::mutex controller_cache_mutex_;
+  std::map<std::int64_t, nlohmann::json> controller_cache_;  // immutable rows, read with their file
 };
 
 }  // namespace amb::daemon

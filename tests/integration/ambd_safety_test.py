@@ -132,17 +132,28 @@ def amb_check_nominal(controller_file):
 
 
 def find_marginal(d):
-    """A kp scale stable on the nominal model, unstable on the running rig."""
-    for scale in (0.6, 0.55, 0.5, 0.45, 0.4, 0.35, 0.3, 0.25):
+    """A kp scale stable on the nominal model (by `amb check`), unstable on the
+    running rig (by ambd's check): bisect ambd's verdict for the threshold on
+    the running rig, take 3 % below it. Call before levitating: a scale that
+    passes is swapped in at rest (and the safe PID put back)."""
+    def unstable(scale):
         cid, f = upload_pid_scaled(d, scale)
-        if not amb_check_nominal(f)["stable"]:
-            continue
         st, _, p = post(d, "/api/v1/controllers/%d/activate" % cid)
-        if st == 409 and p.get("reason") == "unstable":
-            return cid, scale, p
-        if st == 200:  # it went in: put the safe PID back
+        if st == 200:
             post(d, "/api/v1/controllers/%d/activate" % safe_id_cache[d])
-    raise AssertionError("no marginal PID found")
+        return (st == 409 and p.get("reason") == "unstable"), cid, f, p
+    lo, hi = 0.02, 1.0  # unstable at lo, stable at hi
+    for _ in range(9):
+        mid = (lo + hi) / 2
+        if unstable(mid)[0]:
+            lo = mid
+        else:
+            hi = mid
+    scale = 0.97 * hi
+    bad, cid, f, p = unstable(scale)
+    assert bad, p
+    assert amb_check_nominal(f)["stable"], "kp x%.3f is not stable on the nominal model either" % scale
+    return cid, scale, p
 
 
 safe_id_cache = {}

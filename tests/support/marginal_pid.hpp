@@ -7,6 +7,7 @@
 // simulated rig.
 #pragma once
 
+#include <cmath>
 #include <optional>
 
 #include "app/activation.hpp"
@@ -37,12 +38,14 @@ inline double min_stable_kp_scale(const app::RigProfile& profile, double lo = 0.
   return hi;
 }
 
-/// A kp scale stable at rest on `good`, unstable on `bad` (the geometric mean
-/// of the two thresholds), or nullopt when `bad` does not need more gain.
+/// A kp scale stable at rest on `good`, unstable on `bad`: 3 % below the
+/// threshold of `bad`, i.e. as far from `good`'s threshold as possible, so
+/// that on `good` the sensitivity peak stays out of zone D (near a stability
+/// threshold it grows without bound). nullopt when `bad` needs no more gain.
 inline std::optional<double> marginal_kp_scale(const app::RigProfile& good, const app::RigProfile& bad) {
   const double g = min_stable_kp_scale(good), b = min_stable_kp_scale(bad);
-  if (!(b > g * 1.02)) return std::nullopt;
-  return std::sqrt(g * b);
+  if (!(0.97 * b > g * 1.02)) return std::nullopt;
+  return 0.97 * b;
 }
 
 }  // namespace amb::testing

@@ -37,10 +37,11 @@ RigProfile stiffer_magnets(double kx_scale) {
 }
 
 // Largest |x| at the AMB sensors over `seconds` on a simulated rig whose
-// magnets have `kx_scale` times the nominal negative stiffness.
+// magnets have `kx_scale` times the nominal negative stiffness (with sensor
+// noise: a rotor exactly at rest in an unstable equilibrium would stay there).
 double simulated_max_displacement(const codec::ControllerFile& f, double kx_scale, double seconds) {
   campaign::SimRig rig = codec::request_sim_rig(nlohmann::json{{"preset", "paper-rig"},
-                                                               {"rig", {{"kx_scale", kx_scale}}},
+                                                               {"rig", {{"kx_scale", kx_scale}, {"noise_rms_m", 0.5e-6}}},
                                                                {"controller", codec::to_json(f)}});
   campaign::RigSession s(rig);
   double worst = 0;

@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/marginal_pid.hpp"
 #include "tests/unit/daemon/daemon_fixture.hpp"
 
 namespace amb::daemon::test {
@@ -59,34 +60,44 @@ TEST(Supervision, ActivationJudgesTheRunningProfile) {
   DaemonFixture d;
   const auto put = [&](const json& body) { return d.call("PUT", "/api/v1/rig/profile", body.dump()); };
   EXPECT_EQ(d.call_json("GET", "/api/v1/rig/profile").at("source"), "nominal");
-  // Find a kp scale the nominal profile accepts and kx + 40 % refuses.
-  std::int64_t cid = 0;
-  json refusal;
-  for (double s = 1.0; s > 0.3 && cid == 0; s -= 0.05) {
-    const auto id = upload(d, pid_file_scaled(d, s));
-    ASSERT_EQ(put({{"profile", {{"preset", "paper-rig"}, {"kx_scale", 1.4}, {"name", "validated, kx +40 %"}}}}).status,
-              200);
-    auto r = d.call("POST", "/api/v1/controllers/" + std::to_string(id) + "/activate");
-    if (r.status != 409 || json::parse(r.body).at("reason") != "unstable") continue;
-    ASSERT_EQ(put({{"reset", true}}).status, 200);
-    auto ok = d.call("POST", "/api/v1/controllers/" + std::to_string(id) + "/activate",
-                     R"({"override":{"reason":"zone C is fine for this test"}})");
-    if (ok.status != 200) continue;
-    cid = id;
-    refusal = json::parse(r.body);
-  }
-  ASSERT_NE(cid, 0) << "no PID that is stable on nominal and unstable at kx +40 %";
+  app::RigProfile stiff = app::paper_rig_profile();
+  stiff.kx_scale = 1.4;
+  const auto scale = testing::marginal_kp_scale(app::paper_rig_profile(), stiff);
+  ASSERT_TRUE(scale);
+  const auto id = upload(d, pid_file_scaled(d, *scale));
+  const auto path = "/api/v1/controllers/" + std::to_string(id) + "/activate";
+  ASSERT_EQ(put({{"profile", {{"preset", "paper-rig"}, {"kx_scale", 1.4}, {"name", "validated, kx +40 %"}}}}).status,
+            200);
+  auto r = d.call("POST", path);
+  ASSERT_EQ(r.status, 409) << r.body;
+  const json refusal = json::parse(r.body);
+  EXPECT_EQ(refusal.at("reason"), "unstable");
   EXPECT_EQ(refusal.at("checks").at("profile").at("name"), "validated, kx +40 %");
   ASSERT_FALSE(refusal.at("checks").at("poles").empty());
   EXPECT_GE(refusal.at("checks").at("max_pole_modulus").get<double>(), 1.0);
-  EXPECT_EQ(d.call_json("GET", "/api/v1/rig").at("active_controller").at("id"), cid);
+  EXPECT_NE(d.call_json("GET", "/api/v1/rig").at("active_controller").at("id"), id);
+  // Back on the nominal profile the same controller is accepted (zone C with
+  // the operator's override where the checks ask for one).
+  ASSERT_EQ(put({{"reset", true}}).status, 200);
+  auto ok = d.call("POST", path);
+  if (ok.status == 409 && json::parse(ok.body).value("overridable", false))
+    ok = d.call("POST", path, R"({"override":{"reason":"zone C is fine for this test"}})");
+  ASSERT_EQ(ok.status, 200) << ok.body;
+  EXPECT_EQ(d.call_json("GET", "/api/v1/rig").at("active_controller").at("id"), id);
   EXPECT_EQ(put({{"profile", {{"kx_scale", -1}}}}).status, 422);
   EXPECT_EQ(put({{"validation_run_id", 999}}).status, 404);
+  d.events->flush();
+  bool refused_logged = false;
+  const json items = d.call_json("GET", "/api/v1/events?limit=500").at("items");
+  for (const auto& e : items)
+    refused_logged = refused_logged || (e.at("kind") == "activation_refused" && e.at("cause") == "unstable");
+  EXPECT_TRUE(refused_logged) << items.dump();
 }
 
-// 200 concurrent activation and status requests from 8 threads: every
-// handler call returns within 10 ms (the activation's checks run on the
-// activation service's thread; a full queue answers 429 at once).
+// 200 concurrent activation and status requests from 4 threads (ambd's
+// default handler pool): every handler call returns within 10 ms (p99) --
+// the activation's checks run on the activation service's thread, a full
+// queue answers 429 at once, controllers are read from the store's cache.
 TEST(Supervision, ActivationNeverBlocksAHandlerThread) {
   DaemonFixture d;
   const auto id = upload(d, pid_file_scaled(d, 1.0));
@@ -94,7 +105,7 @@ TEST(Supervision, ActivationNeverBlocksAHandlerThread) {
   std::vector<int> status(200, 0);
   std::atomic<int> next{0};
   std::vector<std::thread> pool;
-  for (int t = 0; t < 8; ++t) {
+  for (int t = 0; t < 4; ++t) {
     pool.emplace_back([&] {
       for (int i = next++; i < 200; i = next++) {
         Request r;
