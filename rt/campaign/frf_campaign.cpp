@@ -225,6 +225,39 @@ std::vector<FrfPoint> multisine_record(RigDriver& s, const FrfCampaignConfig& c,
   return pts;
 }
 
+/// 1 for each point index a resumed campaign keeps.
+std::vector<char> skip_mask(const std::vector<int>& skip, int total_points) {
+  std::vector<char> mask(static_cast<size_t>(total_points), 0);
+  for (size_t k = 0; k < skip.size(); ++k) {
+    const int i = skip[k];
+    const std::string at = "/skip_points/" + std::to_string(k);
+    if (i < 0 || i >= total_points)
+      throw ConfigError(at, "point " + std::to_string(i) + " is not one of this campaign's " +
+                                std::to_string(total_points) + " points");
+    if (mask[static_cast<size_t>(i)] != 0) throw ConfigError(at, "point " + std::to_string(i) + " is listed twice");
+    mask[static_cast<size_t>(i)] = 1;
+  }
+  return mask;
+}
+
+/// The work items still to do: frequency indices (stepped sine) or multisine
+/// records, without those all of whose points are skipped.
+std::vector<int> pending_items(const FrfCampaignConfig& c, const MultisinePlan* plan, const std::vector<char>& skip) {
+  std::vector<int> items;
+  if (plan == nullptr) {
+    for (int i = 0; i < static_cast<int>(c.frequencies_hz.size()); ++i)
+      if (skip[static_cast<size_t>(i)] == 0) items.push_back(i);
+    return items;
+  }
+  for (int r = 0; r < static_cast<int>(plan->record_points.size()); ++r) {
+    const auto& pts = plan->record_points[static_cast<size_t>(r)];
+    if (std::any_of(pts.begin(), pts.end(), [&](int i) { return skip[static_cast<size_t>(i)] == 0; })) items.push_back(r);
+  }
+  return items;
+}
+
+int skipped_count(const std::vector<char>& skip) { return static_cast<int>(std::count(skip.begin(), skip.end(), 1)); }
+
 }  // namespace
 
 void validate(const FrfCampaignConfig& c, double ts, double amplifier_limit_A) {
@@ -244,6 +277,7 @@ void validate(const FrfCampaignConfig& c, double ts, double amplifier_limit_A) {
   if (!(c.amplitude_A > 0) || !(c.amplitude_A < amplifier_limit_A))
     throw ConfigError("/amplitude_A", "must be in (0, amplifier limit " + std::to_string(amplifier_limit_A) + " A)");
   if (c.threads < 0) throw ConfigError("/threads", "must be >= 0");
+  (void)skip_mask(c.skip_points, static_cast<int>(c.frequencies_hz.size()));
   if (c.method == FrfCampaignConfig::Method::kMultisine) {
     if (c.multisine_records < 1) throw ConfigError("/multisine_records", "must be >= 1");
     if (c.record_samples - c.discard_samples < 16) throw ConfigError("/record_samples", "multisine window too short");
@@ -261,30 +295,35 @@ FrfCampaignResult run_frf_campaign(const SimRig& rig_in, const FrfCampaignConfig
     plan = plan_multisine(c, rig.loop.period_s());
     rig.loop.excitation_table_capacity = static_cast<size_t>(plan.period);
   }
+  const int total_points = multisine ? static_cast<int>(plan.point_frequency_hz.size())
+                                     : static_cast<int>(c.frequencies_hz.size());
+  const std::vector<char> skip = skip_mask(c.skip_points, total_points);
+  const std::vector<int> items = pending_items(c, multisine ? &plan : nullptr, skip);
+  const int skipped = skipped_count(skip);
   FrfCampaignResult out;
-  const int items = multisine ? static_cast<int>(plan.record_bins.size()) : static_cast<int>(c.frequencies_hz.size());
-  const int total_points = multisine ? static_cast<int>(plan.point_frequency_hz.size()) : items;
-  out.threads = worker_count(c.threads, items);
+  out.threads = worker_count(c.threads, static_cast<int>(items.size()));
   std::vector<FrfPoint> collected;
-  collected.reserve(static_cast<size_t>(total_points));
+  collected.reserve(static_cast<size_t>(total_points - skipped));
   std::function<std::unique_ptr<RigSession>()> make = [&rig] { return std::make_unique<RigSession>(rig); };
   std::function<std::vector<FrfPoint>(std::unique_ptr<RigSession>&, int)> work =
-      [&](std::unique_ptr<RigSession>& s, int i) {
-        if (multisine) return multisine_record(*s, c, plan, i);
-        return std::vector<FrfPoint>{stepped_sine_point(*s, c, i)};
+      [&](std::unique_ptr<RigSession>& s, int k) {
+        const int item = items[static_cast<size_t>(k)];
+        if (multisine) return multisine_record(*s, c, plan, item);
+        return std::vector<FrfPoint>{stepped_sine_point(*s, c, item)};
       };
   std::function<void(int, std::vector<FrfPoint>&)> emit = [&](int, std::vector<FrfPoint>& pts) {
     for (auto& p : pts) {
       out.ticks += p.ticks;
+      if (skip[static_cast<size_t>(p.index)] != 0) continue;  // a re-measured record's kept point
       collected.push_back(std::move(p));
-      if (!multisine && on_point) on_point(collected.back(), static_cast<int>(collected.size()), total_points);
+      if (!multisine && on_point) on_point(collected.back(), skipped + static_cast<int>(collected.size()), total_points);
     }
   };
-  const bool complete = run_indexed(items, c.threads, make, work, emit, abort);
-  if (!complete) throw CampaignAborted();
+  if (!items.empty() && !run_indexed(static_cast<int>(items.size()), c.threads, make, work, emit, abort))
+    throw CampaignAborted();
   std::sort(collected.begin(), collected.end(), [](const FrfPoint& a, const FrfPoint& b) { return a.index < b.index; });
   if (multisine && on_point)
-    for (size_t i = 0; i < collected.size(); ++i) on_point(collected[i], static_cast<int>(i + 1), total_points);
+    for (size_t i = 0; i < collected.size(); ++i) on_point(collected[i], skipped + static_cast<int>(i + 1), total_points);
   out.points = std::move(collected);
   out.rig_time_s = static_cast<double>(out.ticks) * rig.loop.period_s();
   return out;
@@ -299,18 +338,22 @@ FrfCampaignResult run_frf_campaign_on(RigDriver& rig, const FrfCampaignConfig& c
   if (multisine) plan = plan_multisine(c, rig.ts_s());
   FrfCampaignResult out;
   out.threads = 1;
-  const int items = multisine ? static_cast<int>(plan.record_bins.size()) : static_cast<int>(c.frequencies_hz.size());
-  const int total_points = multisine ? static_cast<int>(plan.point_frequency_hz.size()) : items;
-  int done = 0;
-  for (int i = 0; i < items; ++i) {
+  const int total_points = multisine ? static_cast<int>(plan.point_frequency_hz.size())
+                                     : static_cast<int>(c.frequencies_hz.size());
+  const std::vector<char> skip = skip_mask(c.skip_points, total_points);
+  const std::vector<int> items = pending_items(c, multisine ? &plan : nullptr, skip);
+  int done = skipped_count(skip);
+  for (size_t k = 0; k < items.size(); ++k) {
     if (abort != nullptr && abort->load()) throw CampaignAborted();
     const std::int64_t t0 = rig.tick();
-    std::vector<FrfPoint> pts = multisine ? multisine_record(rig, c, plan, i) : std::vector<FrfPoint>{stepped_sine_point(rig, c, i)};
+    const int item = items[k];
+    std::vector<FrfPoint> pts = multisine ? multisine_record(rig, c, plan, item) : std::vector<FrfPoint>{stepped_sine_point(rig, c, item)};
     if (multisine) std::sort(pts.begin(), pts.end(), [](const FrfPoint& a, const FrfPoint& b) { return a.index < b.index; });
     // Between points a live rig keeps running: pause before the next one.
-    if (c.pause_samples > 0 && i + 1 < items) rig.run(c.pause_samples, [](const loop::TelemetryFrame&) {});
+    if (c.pause_samples > 0 && k + 1 < items.size()) rig.run(c.pause_samples, [](const loop::TelemetryFrame&) {});
     out.ticks += rig.tick() - t0;
     for (auto& p : pts) {
+      if (skip[static_cast<size_t>(p.index)] != 0) continue;
       out.points.push_back(std::move(p));
       if (on_point) on_point(out.points.back(), ++done, total_points);
     }

@@ -26,6 +26,13 @@
 // A point per frequency is 4 x (record + pause) ticks minus the last pause
 // (the restart replaces it): 56,000 ticks with the defaults, 44.8 million for
 // the 800-point campaign.
+//
+// Resuming: `skip_points` lists the indices a previous, interrupted campaign
+// of the same configuration already measured. They are not measured again;
+// every other point still starts from its own seeded restart, so what comes
+// out is, point for point, what the uninterrupted campaign would have given
+// (a multisine record is measured again unless all its points are skipped;
+// its skipped points are then dropped, not handed out twice).
 #pragma once
 
 #include <atomic>
@@ -48,13 +55,15 @@ struct FrfCampaignConfig {
   int multisine_records = 16;           ///< multisine: records the tones are dealt to
   int threads = 0;                      ///< 0 = hardware concurrency
   std::uint64_t seed = 1;
+  std::vector<int> skip_points;         ///< point indices already measured (a resumed campaign)
 };
 
 /// Throws ConfigError with a JSON pointer (/frequencies_hz/3, /discard_samples,
 /// ...) for parameters a rig must not run: frequencies at or above Nyquist,
 /// records not longer than the discard, amplitude beyond the amplifier limit.
 /// Every one of the four current inputs is excited (G = Y U^+ needs U of
-/// full rank).
+/// full rank). skip_points must be distinct indices of the frequency list
+/// (/skip_points/k).
 void validate(const FrfCampaignConfig& c, double ts_s, double amplifier_limit_A);
 
 struct FrfPoint {
@@ -75,7 +84,9 @@ struct FrfCampaignResult {
   int threads = 0;
 };
 
-/// on_point(point, done, total) runs on the calling thread, in index order.
+/// on_point(point, done, total) runs on the calling thread, in index order;
+/// done counts the skipped points too, and the result holds only the points
+/// measured by this call.
 /// abort is polled between points; when set, the campaign stops, joins its
 /// workers and throws CampaignAborted (points already handed out stay valid).
 struct CampaignAborted : std::runtime_error {

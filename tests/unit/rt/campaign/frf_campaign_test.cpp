@@ -159,5 +159,80 @@ TEST(FrfCampaign, MultisineIsExactOnItsBins) {
   }
 }
 
+
+void expect_same_point(const FrfPoint& a, const FrfPoint& b) {
+  EXPECT_EQ(a.index, b.index);
+  EXPECT_EQ(a.frequency_hz, b.frequency_hz);
+  EXPECT_EQ(a.G, b.G) << "point " << a.index;
+  EXPECT_EQ(a.coherence, b.coherence) << "point " << a.index;
+  EXPECT_EQ(a.std_error, b.std_error) << "point " << a.index;
+  EXPECT_EQ(a.max_abs_y_m, b.max_abs_y_m) << "point " << a.index;
+  EXPECT_EQ(a.ticks, b.ticks) << "point " << a.index;
+}
+
+// A resumed campaign (skip_points: what an interrupted run committed)
+// measures only the other points, each from its own seeded restart, so they
+// are bit for bit those of the uninterrupted campaign -- with noise, on any
+// thread count -- and progress counts the kept points as done.
+TEST(FrfCampaign, SkippedPointsAreNotMeasuredAndTheOthersAreUnchanged) {
+  const SimRig rig = paper_rig(0.5e-6);
+  FrfCampaignConfig c;
+  c.frequencies_hz = frequency_grid_for_test();
+  c.record_samples = 3000;
+  c.discard_samples = 1000;
+  c.pause_samples = 500;
+  c.threads = 2;
+  const auto full = run_frf_campaign(rig, c);
+  c.skip_points = {0, 1, 4};
+  std::vector<std::pair<int, int>> progress;  // (index, done)
+  const auto rest = run_frf_campaign(rig, c, [&](const FrfPoint& p, int done, int total) {
+    progress.emplace_back(p.index, done);
+    EXPECT_EQ(total, 6);
+  });
+  ASSERT_EQ(rest.points.size(), 3u);
+  EXPECT_EQ(progress, (std::vector<std::pair<int, int>>{{2, 4}, {3, 5}, {5, 6}}));
+  const int kept[] = {2, 3, 5};
+  for (size_t k = 0; k < 3; ++k) expect_same_point(rest.points[k], full.points[static_cast<size_t>(kept[k])]);
+  EXPECT_EQ(rest.ticks, full.ticks / 2);  // the same ticks per point
+  c.skip_points = {0, 1, 2, 3, 4, 5};
+  EXPECT_TRUE(run_frf_campaign(rig, c).points.empty());
+}
+
+TEST(FrfCampaign, SkippedMultisineRecordsAreNotMeasuredAgain) {
+  const SimRig rig = paper_rig(0.5e-6);
+  FrfCampaignConfig c;
+  c.method = FrfCampaignConfig::Method::kMultisine;
+  c.record_samples = 3000;
+  c.discard_samples = 1000;
+  c.pause_samples = 0;
+  c.multisine_records = 2;  // points 0, 2, 4 in record 0; 1, 3, 5 in record 1
+  c.frequencies_hz = {5.0, 30.0, 75.0, 200.0, 377.0, 600.0};
+  const auto full = run_frf_campaign(rig, c);
+  ASSERT_EQ(full.points.size(), 6u);
+  c.skip_points = {0, 2, 4, 1};  // record 0 whole, record 1 in part: measured again, point 1 dropped
+  const auto rest = run_frf_campaign(rig, c);
+  ASSERT_EQ(rest.points.size(), 2u);
+  expect_same_point(rest.points[0], full.points[3]);
+  expect_same_point(rest.points[1], full.points[5]);
+}
+
+TEST(FrfCampaign, RefusesSkipPointsOutsideTheCampaign) {
+  const SimRig rig = paper_rig();
+  FrfCampaignConfig c;
+  c.frequencies_hz = {10.0, 20.0};
+  c.record_samples = 2000;
+  c.discard_samples = 500;
+  for (const auto& [skip, field] : std::vector<std::pair<std::vector<int>, std::string>>{
+           {{2}, "/skip_points/0"}, {{-1}, "/skip_points/0"}, {{1, 1}, "/skip_points/1"}}) {
+    c.skip_points = skip;
+    try {
+      run_frf_campaign(rig, c);
+      ADD_FAILURE() << "accepted " << field;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.field(), field);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace amb::campaign
