@@ -14,7 +14,9 @@
 #include "rt/design/rotor/rotor_plant.hpp"
 #include "rt/ident/excitation.hpp"
 #include "rt/model/fem.hpp"
+#include "rt/tools/codec/campaign_config.hpp"
 #include "rt/tools/codec/design_commands.hpp"
+#include "rt/tools/codec/frf_json.hpp"
 #include "rt/tools/codec/model_commands.hpp"
 #include "rt/tools/codec/model_json.hpp"
 #include "rt/tools/codec/rig_command.hpp"
@@ -30,42 +32,6 @@ constexpr double kRpm = 2 * kPi / 60;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-json frf_json(const std::vector<CMat>& g) {
-  json re = json::array(), im = json::array();
-  for (const auto& m : g) {
-    re.push_back(matrix_to_json(m.real()));
-    im.push_back(matrix_to_json(m.imag()));
-  }
-  return {{"G_re", re}, {"G_im", im}};
-}
-
-ident::FrfData frf_from_json(const json& m, const std::string& prefix) {
-  ident::FrfData d;
-  if (!m.is_object() || !m.contains("frequencies_hz") || !m.contains("G_re") || !m.contains("G_im"))
-    throw ConfigError(prefix, "a measured FRF needs frequencies_hz, G_re and G_im");
-  try {
-    d.frequencies_hz = m.at("frequencies_hz").get<std::vector<double>>();
-    const size_t n = d.frequencies_hz.size();
-    if (m.at("G_re").size() != n || m.at("G_im").size() != n)
-      throw ConfigError(prefix + "/G_re", "one matrix per frequency");
-    for (size_t k = 0; k < n; ++k) {
-      const Mat re = matrix_from_json(m.at("G_re").at(k), prefix + "/G_re/" + std::to_string(k));
-      const Mat im = matrix_from_json(m.at("G_im").at(k), prefix + "/G_im/" + std::to_string(k));
-      if (re.rows() != 4 || re.cols() != 4 || im.rows() != 4 || im.cols() != 4)
-        throw ConfigError(prefix + "/G_re/" + std::to_string(k), "G is 4 x 4 (A x, A y, B x, B y)");
-      CMat g(4, 4);
-      g.real() = re;
-      g.imag() = im;
-      d.G.push_back(g);
-      if (m.contains("coherence")) d.coherence.push_back(matrix_from_json(m.at("coherence").at(k), prefix + "/coherence/" + std::to_string(k)));
-      if (m.contains("std_error")) d.std_error.push_back(matrix_from_json(m.at("std_error").at(k), prefix + "/std_error/" + std::to_string(k)));
-    }
-  } catch (const json::exception& e) {
-    throw ConfigError(prefix, std::string("malformed measured FRF: ") + e.what());
-  }
-  return d;
 }
 
 ControllerFile request_controller(const json& req) {
@@ -106,89 +72,49 @@ json rig_truth_json(const campaign::SimRig& r) {
           {"noise_rms_m", r.backend.chain.noise_rms_m}};
 }
 
-campaign::FrfCampaignConfig frf_config(const json& req) {
-  campaign::FrfCampaignConfig c;
-  if (req.contains("frequencies_hz")) {
-    c.frequencies_hz = req.at("frequencies_hz").get<std::vector<double>>();
-  } else {
-    const json f = req.value("frequencies", json::object());
-    c.frequencies_hz = ident::frequency_grid(f.value("start_hz", 0.9), f.value("stop_hz", 721.0), f.value("count", 800),
-                                             f.value("spacing", std::string("log")) == "linear" ? ident::Spacing::kLinear
-                                                                                                : ident::Spacing::kLog);
-  }
-  c.amplitude_A = req.value("amplitude_A", c.amplitude_A);
-  c.record_samples = req.value("record_samples", c.record_samples);
-  c.discard_samples = req.value("discard_samples", c.discard_samples);
-  c.pause_samples = req.value("pause_samples", c.pause_samples);
-  c.method = req.value("method", std::string("stepped-sine")) == "multisine"
-                 ? campaign::FrfCampaignConfig::Method::kMultisine
-                 : campaign::FrfCampaignConfig::Method::kSteppedSine;
-  c.multisine_records = req.value("multisine_records", c.multisine_records);
-  c.threads = req.value("threads", 0);
-  c.seed = req.value("seed", std::uint64_t{1});
-  return c;
-}
-
-json point_json(const campaign::FrfPoint& p) {
-  return {{"index", p.index}, {"frequency_hz", p.frequency_hz}, {"G_re", matrix_to_json(p.G.real())},
-          {"G_im", matrix_to_json(p.G.imag())}, {"coherence", matrix_to_json(p.coherence)}, {"std_error", matrix_to_json(p.std_error)},
-          {"max_abs_y_um", p.max_abs_y_m * 1e6}};
-}
-
-json frf_result_json(const campaign::FrfCampaignResult& res, const campaign::FrfCampaignConfig& c, const json& req,
-                     const io::SimBackendConfig& nominal);
-
-json frf_campaign_json(const json& req, const RunContext& ctx, const campaign::SimRig& rig,
+/// The FRF campaign on a private simulated rig (`rig`) or, without one, on
+/// the live rig of ctx. The rows of request "resume" are kept as they are
+/// (emitted first, as this run's own) and only the other points measured.
+json frf_campaign_json(const json& req, const RunContext& ctx, const campaign::SimRig* rig,
                        const io::SimBackendConfig& nominal) {
   campaign::FrfCampaignConfig c = frf_config(req);
-  campaign::SimRig r = rig;
-  r.backend.plant.max_speed_rpm = r.backend.plant.speed_resolution_rpm;  // standstill: smallest speed table
+  std::map<int, json> rows = resumed_frf_rows(req, c);
+  std::int64_t kept_ticks = 0;
+  for (const auto& [i, row] : rows) {
+    c.skip_points.push_back(i);
+    kept_ticks += row.value("ticks", std::int64_t{0});
+  }
   const auto t0 = std::chrono::steady_clock::now();
-  ctx.report(0, static_cast<double>(c.frequencies_hz.size()));
+  const auto n = static_cast<double>(c.frequencies_hz.size());
+  ctx.report(0, n);
+  for (const auto& [i, row] : rows) ctx.emit(row);
+  if (!rows.empty()) ctx.report(static_cast<double>(rows.size()), n);
+  auto on_point = [&](const campaign::FrfPoint& p, int done, int total) {
+    json row = frf_point_json(p);
+    ctx.emit(row);
+    rows[p.index] = std::move(row);
+    ctx.report(done, total);
+  };
   campaign::FrfCampaignResult res;
   try {
-    res = campaign::run_frf_campaign(r, c, [&](const campaign::FrfPoint& p, int done, int total) {
-      ctx.emit(point_json(p));
-      ctx.report(done, total);
-    }, ctx.abort);
+    if (rig != nullptr) {
+      campaign::SimRig r = *rig;
+      r.backend.plant.max_speed_rpm = r.backend.plant.speed_resolution_rpm;  // standstill: smallest speed table
+      res = campaign::run_frf_campaign(r, c, on_point, ctx.abort);
+    } else {
+      res = campaign::run_frf_campaign_on(*ctx.rig, c, on_point, ctx.abort);
+    }
   } catch (const campaign::CampaignAborted&) {
     throw RunAborted();
   }
-  json out = frf_result_json(res, c, req, nominal);
+  std::vector<json> ordered;
+  ordered.reserve(rows.size());
+  for (auto& [i, row] : rows) ordered.push_back(std::move(row));
+  const double ts = rig != nullptr ? rig->loop.period_s() : ctx.rig->ts_s();
+  json out = frf_result_json(ordered, c, kept_ticks + res.ticks, ts, res.threads, req, nominal);
   out["elapsed_s"] = seconds_since(t0);
-  out["rig"] = rig_truth_json(rig);
-  return out;
-}
-
-json frf_result_json(const campaign::FrfCampaignResult& res, const campaign::FrfCampaignConfig& c, const json& req,
-                     const io::SimBackendConfig& nominal) {
-  json out;
-  json f = json::array(), coh = json::array(), se = json::array(), maxy = json::array();
-  std::vector<CMat> g;
-  std::vector<double> freqs;
-  for (const auto& p : res.points) {
-    f.push_back(p.frequency_hz);
-    freqs.push_back(p.frequency_hz);
-    g.push_back(p.G);
-    coh.push_back(matrix_to_json(p.coherence));
-    se.push_back(matrix_to_json(p.std_error));
-    maxy.push_back(p.max_abs_y_m * 1e6);
-  }
-  out["frequencies_hz"] = f;
-  const json gj = frf_json(g);
-  out["G_re"] = gj.at("G_re");
-  out["G_im"] = gj.at("G_im");
-  out["coherence"] = coh;
-  out["std_error"] = se;
-  out["max_abs_y_um"] = maxy;
-  out["channels"] = {"A x", "A y", "B x", "B y"};
-  out["method"] = c.method == campaign::FrfCampaignConfig::Method::kMultisine ? "multisine" : "stepped-sine";
-  out["record"] = {{"record_samples", c.record_samples}, {"discard_samples", c.discard_samples},
-                   {"pause_samples", c.pause_samples}, {"amplitude_A", c.amplitude_A}};
-  out["ticks"] = res.ticks;
-  out["rig_time_s"] = res.rig_time_s;
-  out["threads"] = res.threads;
-  if (req.value("include_nominal_model", true)) out["model"] = {{"nominal", frf_json(campaign::rig_model_frf(nominal, freqs))}};
+  if (!c.skip_points.empty())
+    out["resumed"] = {{"points_kept", c.skip_points.size()}, {"points_measured", res.points.size()}};
   return out;
 }
 
@@ -249,24 +175,6 @@ json row_json(const campaign::RunupRow& row) {
         {"x1x_um", {pr.x_m.real() * 1e6, pr.x_m.imag() * 1e6}}, {"y1x_um", {pr.y_m.real() * 1e6, pr.y_m.imag() * 1e6}}};
   }
   return {{"index", row.index}, {"t_s", row.t_s}, {"speed_rpm", row.speed_rpm}, {"planes", planes}};
-}
-
-campaign::RunupConfig runup_config(const json& req) {
-  campaign::RunupConfig c;
-  c.max_rpm = req.value("max_rpm", c.max_rpm);
-  c.accel_rpm_s = req.value("accel_rpm_s", c.accel_rpm_s);
-  c.settle_s = req.value("settle_s", c.settle_s);
-  c.dwell_s = req.value("dwell_s", c.dwell_s);
-  c.block_s = req.value("block_s", c.block_s);
-  c.low_speed_rpm = req.value("low_speed_rpm", c.low_speed_rpm);
-  if (req.contains("speed_steps_rpm")) {
-    c.speed_steps_rpm = req.at("speed_steps_rpm").get<std::vector<double>>();
-    if (!req.contains("max_rpm")) c.max_rpm = *std::max_element(c.speed_steps_rpm.begin(), c.speed_steps_rpm.end());
-  }
-  c.step_dwell_s = req.value("step_dwell_s", c.step_dwell_s);
-  c.op_max_rpm = req.value("op_max_rpm", c.max_rpm);
-  c.op_min_rpm = req.value("op_min_rpm", 0.8 * c.op_max_rpm);
-  return c;
 }
 
 json runup_campaign_json(const json& req, const RunContext& ctx, campaign::SimRig rig,
@@ -348,14 +256,8 @@ std::vector<double> bending_hz(const model::RotorDescription& rotor, size_t n) {
 }
 
 json step_campaign_json(const json& req, const campaign::SimRig& rig, const model::RotorDescription& rotor) {
-  campaign::StepTestConfig c;
-  c.force_n = req.value("force_n", c.force_n);
-  c.channel = req.value("channel", c.channel);
-  c.t_on_s = req.value("t_on_s", c.t_on_s);
-  c.duration_s = req.value("duration_s", c.duration_s);
-  if (req.contains("resonance_hz")) {
-    c.resonance_hz = req.at("resonance_hz").get<std::vector<double>>();
-  } else {
+  campaign::StepTestConfig c = step_test_config(req);
+  if (!req.contains("resonance_hz")) {
     ControllerFile pid = request_controller(req);
     if (pid.pid.size() == 1) pid.pid.push_back(pid.pid.front());
     c.resonance_hz = pid_resonances_hz(rotor, pid);
@@ -396,27 +298,15 @@ json run_frf(const json& req, const RunContext& ctx) {
   validate_schema("frf_request", req);
   if (req.value("live", false)) {
     check_live(req, ctx);
-    const auto rotor = campaign_rotor(req);
-    campaign::FrfCampaignConfig c = frf_config(req);
-    const auto t0 = std::chrono::steady_clock::now();
-    ctx.report(0, static_cast<double>(c.frequencies_hz.size()));
-    campaign::FrfCampaignResult res;
-    try {
-      res = campaign::run_frf_campaign_on(*ctx.rig, c, [&](const campaign::FrfPoint& p, int done, int total) {
-        ctx.emit(point_json(p));
-        ctx.report(done, total);
-      }, ctx.abort);
-    } catch (const campaign::CampaignAborted&) {
-      throw RunAborted();
-    }
-    json out = frf_result_json(res, c, req, paper_rig_sim_config(rotor));
-    out["elapsed_s"] = seconds_since(t0);
+    json out = frf_campaign_json(req, ctx, nullptr, paper_rig_sim_config(campaign_rotor(req)));
     out["rig"] = "live";
     return out;
   }
   const auto rotor = campaign_rotor(req);
   const auto rig = sim_rig(rotor, req.value("rig", json::object()), request_controller(req));
-  return frf_campaign_json(req, ctx, rig, paper_rig_sim_config(rotor));
+  json out = frf_campaign_json(req, ctx, &rig, paper_rig_sim_config(rotor));
+  out["rig"] = rig_truth_json(rig);
+  return out;
 }
 
 json run_validation(const json& req, const RunContext& ctx) {
@@ -456,6 +346,7 @@ json run_validation(const json& req, const RunContext& ctx) {
   out["solver"] = {{"status", v.fit.solver_status}, {"evaluations", v.fit.evaluations}, {"residuals", v.fit.residuals},
                    {"cost_before", v.fit.cost_before}, {"cost_after", v.fit.cost_after}};
   out["frequencies_hz"] = measured.frequencies_hz;
+  out["measured_frf"] = measured_frf_summary(req.at("measured"), measured.frequencies_hz.size());
   out["measured"] = frf_json(measured.G);
   out["nominal"] = frf_json(v.fit.initial_frf);
   out["validated"] = frf_json(v.fit.fitted_frf);

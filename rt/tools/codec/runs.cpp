@@ -1,6 +1,7 @@
 #include "rt/tools/codec/runs.hpp"
 
 #include "rt/tools/codec/campaign_commands.hpp"
+#include "rt/tools/codec/campaign_config.hpp"
 #include "rt/tools/codec/design_commands.hpp"
 #include "rt/tools/codec/model_commands.hpp"
 #include "rt/tools/codec/rig_command.hpp"
@@ -50,13 +51,16 @@ std::vector<RunKind> make_kinds() {
                  ctx.report(1, 1);
                  return out;
                }});
-  k.push_back({"frf", "frf_request", true, "FRF campaign by stepped sine (or multisine) in closed loop, G = Y U^+", run_frf});
+  k.push_back({"frf", "frf_request", true, "FRF campaign by stepped sine (or multisine) in closed loop, G = Y U^+", run_frf,
+               check_frf_request});
   k.push_back({"validation", "validation_request", false, "fit kx, ki, delay so the model FRF matches a measured one",
-               run_validation});
-  k.push_back({"runup", "runup_request", true, "unbalance run-up with 1x tracking at three planes and Table 3", run_runup});
-  k.push_back({"step-test", "step_test_request", true, "20 N step disturbance at the plant input", run_step_test});
+               run_validation, check_validation_request});
+  k.push_back({"runup", "runup_request", true, "unbalance run-up with 1x tracking at three planes and Table 3", run_runup,
+               check_runup_request});
+  k.push_back({"step-test", "step_test_request", true, "20 N step disturbance at the plant input", run_step_test,
+               check_step_test_request});
   k.push_back({"paper", "paper_request", true, "the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3",
-               run_paper});
+               run_paper, check_paper_request});
   return k;
 }
 

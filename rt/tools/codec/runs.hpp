@@ -21,7 +21,9 @@
 //    on the simulated rig or on hardware), for campaigns asked to run "live";
 //    null in the CLI, whose campaigns always simulate their own rig.
 // Bad parameters throw ConfigError (JSON pointer into the request) before any
-// rig time is spent; solver failures throw NumericError.
+// rig time is spent; solver failures throw NumericError. A kind's `check`
+// finds what its schema cannot (fields that contradict each other) so the
+// daemon can refuse such a request with 422 before queueing it.
 #pragma once
 
 #include <atomic>
@@ -64,6 +66,10 @@ struct RunKind {
   bool needs_rig = false;   ///< rig-time run: one at a time
   std::string summary;      ///< one line for listings and the OpenAPI document
   std::function<nlohmann::json(const nlohmann::json& request, const RunContext& ctx)> run;
+  /// Checks across the request's fields that its schema cannot express
+  /// (rt/tools/codec/campaign_config.hpp), run once where the request enters,
+  /// before it is queued; throws ConfigError. May be empty.
+  std::function<void(const nlohmann::json& request)> check = {};
 };
 
 /// Every run kind, in a stable order.
