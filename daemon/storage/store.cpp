@@ -56,18 +56,21 @@ json controller_json(const Row& r, bool with_file) {
 json run_json(const Row& r) {
   const auto& v = r.values;
   const double done = v.at("progress_done").get<double>(), total = v.at("progress_total").get<double>();
+  // An ETA is a promise about a run that is running; any other state has none.
+  const std::string state = v.at("state").get<std::string>();
+  const json eta = state == "running" || state == "completed" ? v.at("eta_s") : json(nullptr);
   json j = {{"id", v.at("id")},
             {"kind", v.at("kind")},
             {"state", v.at("state")},
-            {"progress",
-             {{"done", done}, {"total", total}, {"fraction", total > 0 ? done / total : 0.0}, {"eta_s", v.at("eta_s")}}},
+            {"progress", {{"done", done}, {"total", total}, {"fraction", total > 0 ? done / total : 0.0}, {"eta_s", eta}}},
             {"created_at", v.at("created_at")},
             {"started_at", v.at("started_at")},
             {"finished_at", v.at("finished_at")},
+            {"last_heartbeat_at", v.at("last_heartbeat_at")},
             {"params", parse_col(v.at("request")).value("params", json::object())},
             {"provenance", parse_col(v.at("provenance"))},
             {"has_result", v.at("has_result").get<std::int64_t>() != 0}};
-  for (const char* k : {"model_id", "controller_id", "frf_run_id"})
+  for (const char* k : {"model_id", "controller_id", "frf_run_id", "resumed_from_run_id", "resumed_by_run_id"})
     if (!v.at(k).is_null()) j[k] = v.at(k);
   if (!v.at("result_controller_id").is_null()) j["result_controller_id"] = v.at("result_controller_id");
   if (!v.at("error").is_null()) j["error"] = parse_col(v.at("error"));
@@ -76,7 +79,9 @@ json run_json(const Row& r) {
 
 constexpr const char* kRunCols =
     "id, kind, state, request, model_id, controller_id, frf_run_id, result_controller_id, created_at, started_at, "
-    "finished_at, progress_done, progress_total, eta_s, provenance, error, result IS NOT NULL AS has_result";
+    "finished_at, progress_done, progress_total, eta_s, provenance, error, result IS NOT NULL AS has_result, "
+    "last_heartbeat_at, resumed_from_run_id, "
+    "(SELECT max(r2.id) FROM runs r2 WHERE r2.resumed_from_run_id = runs.id) AS resumed_by_run_id";
 
 }  // namespace
 
@@ -128,16 +133,22 @@ Page Store::controllers(std::optional<std::int64_t> cursor, int limit) {
 
 std::int64_t Store::insert_run(const NewRun& r) {
   return db_.exec(
-      "INSERT INTO runs(kind, state, request, params, model_id, controller_id, frf_run_id, created_at, provenance) "
-      "VALUES (?,'queued',?,?,?,?,?,?,?)",
-      {r.kind, r.request.dump(), r.params.dump(), opt(r.model_id), opt(r.controller_id), opt(r.frf_run_id), utc_now(),
-       r.provenance.dump()});
+      "INSERT INTO runs(kind, state, request, params, model_id, controller_id, frf_run_id, resumed_from_run_id, "
+      "created_at, provenance) VALUES (?,'queued',?,?,?,?,?,?,?,?)",
+      {r.kind, r.request.dump(), r.params.dump(), opt(r.model_id), opt(r.controller_id), opt(r.frf_run_id),
+       opt(r.resumed_from_run_id), utc_now(), r.provenance.dump()});
 }
 
 std::optional<json> Store::run(std::int64_t id) {
   auto rows = db_.query(std::string("SELECT ") + kRunCols + " FROM runs WHERE id = ?", {id});
   if (rows.empty()) return std::nullopt;
   return run_json(rows.front());
+}
+
+std::optional<json> Store::run_request(std::int64_t id) {
+  auto rows = db_.query("SELECT request FROM runs WHERE id = ?", {id});
+  if (rows.empty()) return std::nullopt;
+  return parse_col(rows.front().values.at("request"));
 }
 
 std::optional<std::string> Store::run_result(std::int64_t id) {
@@ -159,7 +170,20 @@ Page Store::runs(std::optional<std::int64_t> cursor, int limit, const std::strin
 }
 
 void Store::set_run_started(std::int64_t id) {
-  db_.exec("UPDATE runs SET state = 'running', started_at = ? WHERE id = ? AND state = 'queued'", {utc_now(), id});
+  const std::string now = utc_now();
+  db_.exec("UPDATE runs SET state = 'running', started_at = ?, last_heartbeat_at = ? WHERE id = ? AND state = 'queued'",
+           {now, now, id});
+}
+
+void Store::set_heartbeat(const std::vector<std::int64_t>& ids) {
+  if (ids.empty()) return;
+  std::string sql = "UPDATE runs SET last_heartbeat_at = ? WHERE state = 'running' AND id IN (";
+  std::vector<SqlValue> args{utc_now()};
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    sql += i == 0 ? "?" : ",?";
+    args.emplace_back(ids[i]);
+  }
+  db_.exec(sql + ")", args);
 }
 
 void Store::set_run_progress(std::int64_t id, double done, double total, std::optional<double> eta_s) {
@@ -172,7 +196,7 @@ void Store::set_run_finished(std::int64_t id, const std::string& state, const st
   db_.exec(
       "UPDATE runs SET state = ?, finished_at = ?, result = ?, error = ?, result_controller_id = ?, "
       "controller_id = COALESCE(controller_id, ?), "
-      "eta_s = CASE WHEN ? = 'completed' THEN 0 ELSE eta_s END WHERE id = ?",
+      "eta_s = CASE WHEN ? = 'completed' THEN 0 ELSE NULL END WHERE id = ?",
       {state, utc_now(), result ? SqlValue(result->dump()) : SqlValue(nullptr),
        error ? SqlValue(error->dump()) : SqlValue(nullptr), opt(result_controller_id), opt(result_controller_id), state,
        id});
@@ -180,10 +204,12 @@ void Store::set_run_finished(std::int64_t id, const std::string& state, const st
 
 int Store::mark_interrupted() {
   return db_.exec_changes(
-      "UPDATE runs SET state = 'interrupted', finished_at = ?, "
-      "error = json_object('detail', 'the daemon stopped while the run was ' || state) "
+      "UPDATE runs SET state = 'interrupted', eta_s = NULL, "
+      "error = json_object('detail', 'the daemon stopped while the run was ' || state || "
+      "CASE WHEN last_heartbeat_at IS NULL THEN '' ELSE '; last heartbeat at ' || last_heartbeat_at END, "
+      "'type', 'interrupted', 'last_heartbeat_at', last_heartbeat_at) "
       "WHERE state IN ('queued', 'running')",
-      {utc_now()});
+      {});
 }
 
 void Store::insert_point(std::int64_t run_id, std::int64_t seq, const json& row) {
@@ -203,6 +229,13 @@ std::int64_t Store::point_count(std::int64_t run_id) {
       .front()
       .values.at("n")
       .get<std::int64_t>();
+}
+
+std::vector<json> Store::all_points(std::int64_t run_id) {
+  std::vector<json> rows;
+  for (const auto& r : db_.query("SELECT row FROM run_points WHERE run_id = ? ORDER BY seq", {run_id}))
+    rows.push_back(parse_col(r.values.at("row")));
+  return rows;
 }
 
 void Store::insert_event(std::int64_t run_id, const std::string& type, const json& data) {

@@ -50,24 +50,34 @@ class Store {
     std::string kind;
     nlohmann::json request, params, provenance;
     std::optional<std::int64_t> model_id, controller_id, frf_run_id;
+    std::optional<std::int64_t> resumed_from_run_id = {};  ///< a resumed campaign: the run it continues
   };
   std::int64_t insert_run(const NewRun& r);
   std::optional<nlohmann::json> run(std::int64_t id);
+  /// The request body the run was started with.
+  std::optional<nlohmann::json> run_request(std::int64_t id);
   /// Raw stored result text, nullopt when none.
   std::optional<std::string> run_result(std::int64_t id);
   Page runs(std::optional<std::int64_t> cursor, int limit, const std::string& state_filter = {});
+  /// running, started_at = last_heartbeat_at = now.
   void set_run_started(std::int64_t id);
+  /// last_heartbeat_at = now for these runs (one statement).
+  void set_heartbeat(const std::vector<std::int64_t>& ids);
   void set_run_progress(std::int64_t id, double done, double total, std::optional<double> eta_s);
   /// Final state, with the result (or error) and the controller made from it.
   void set_run_finished(std::int64_t id, const std::string& state, const std::optional<nlohmann::json>& result,
                         const std::optional<nlohmann::json>& error,
                         std::optional<std::int64_t> result_controller_id = std::nullopt);
-  /// At start: runs left queued or running by a daemon that died -> interrupted.
+  /// At start: runs left queued or running by a daemon that died ->
+  /// interrupted, finished_at left empty (nobody saw them finish; their
+  /// last_heartbeat_at says until when they ran), ETA cleared.
   int mark_interrupted();
 
   void insert_point(std::int64_t run_id, std::int64_t seq, const nlohmann::json& row);
   Page points(std::int64_t run_id, std::optional<std::int64_t> cursor, int limit);
   std::int64_t point_count(std::int64_t run_id);
+  /// Every committed row of a run, in seq order.
+  std::vector<nlohmann::json> all_points(std::int64_t run_id);
   void insert_event(std::int64_t run_id, const std::string& type, const nlohmann::json& data);
   std::int64_t event_count(std::int64_t run_id);
 

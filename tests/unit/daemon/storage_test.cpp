@@ -1,10 +1,19 @@
 #include "daemon/storage/store.hpp"
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <chrono>
+#include <map>
+#include <string_view>
+#include <thread>
 
 #include "daemon_fixture.hpp"
 
 namespace amb::daemon {
+
+const std::map<std::string, std::string_view>& embedded_migrations();
+
 namespace {
 
 using nlohmann::json;
@@ -47,6 +56,59 @@ TEST(Storage, RunsLeftRunningBecomeInterrupted) {
   EXPECT_EQ(s.run(b)->at("state"), "interrupted");
   EXPECT_EQ(s.run(c)->at("state"), "completed");
   EXPECT_TRUE(s.run(a)->contains("error"));
+  // Nobody saw them finish: no finished_at, no ETA; the last heartbeat says
+  // until when the running one was alive (the queued one never started).
+  const json ra = *s.run(a), rb = *s.run(b);
+  EXPECT_TRUE(ra.at("finished_at").is_null()) << ra.dump();
+  EXPECT_TRUE(ra.at("progress").at("eta_s").is_null());
+  ASSERT_TRUE(ra.at("last_heartbeat_at").is_string());
+  EXPECT_EQ(ra.at("last_heartbeat_at"), ra.at("started_at"));
+  EXPECT_NE(ra.at("error").at("detail").get<std::string>().find("last heartbeat at"), std::string::npos);
+  EXPECT_EQ(ra.at("error").at("last_heartbeat_at"), ra.at("last_heartbeat_at"));
+  EXPECT_TRUE(rb.at("last_heartbeat_at").is_null());
+  EXPECT_TRUE(rb.at("finished_at").is_null());
+}
+
+TEST(Storage, HeartbeatsAndEtaBelongToRunningRuns) {
+  Store s(test::temp_db_path("heartbeat"));
+  Store::NewRun nr{"rig", {{"kind", "rig"}}, json::object(), json::object(), {}, {}, {}};
+  const auto a = s.insert_run(nr), b = s.insert_run(nr);
+  s.set_run_started(a);
+  s.set_run_progress(a, 1, 4, 30.0);
+  const std::string first = s.run(a)->at("last_heartbeat_at").get<std::string>();
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  s.set_heartbeat({a, b});
+  EXPECT_GT(s.run(a)->at("last_heartbeat_at").get<std::string>(), first);
+  EXPECT_TRUE(s.run(b)->at("last_heartbeat_at").is_null());  // queued: not running, no heartbeat
+  EXPECT_EQ(s.run(a)->at("progress").at("eta_s"), 30.0);
+  s.set_run_finished(a, "aborted", std::nullopt, json{{"detail", "x"}});
+  EXPECT_TRUE(s.run(a)->at("progress").at("eta_s").is_null());
+}
+
+// Runs interrupted under schema 1 got the restart time as finished_at and
+// kept their ETA; migration 0004 empties both and takes their newest event
+// as the last heartbeat.
+TEST(Storage, Migration4FixesRunsInterruptedUnderSchema1) {
+  const auto path = test::temp_db_path("schema1");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    const std::string init(embedded_migrations().at("0001_init.sql"));
+    ASSERT_EQ(sqlite3_exec(db, init.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    const char* old_rows =
+        "INSERT INTO runs(id, kind, state, request, params, created_at, started_at, finished_at, eta_s, provenance) "
+        "VALUES (1, 'frf', 'interrupted', '{}', 'null', '2024-01-01T00:00:00.000Z', '2024-01-01T00:00:01.000Z', "
+        "'2024-01-02T09:00:00.000Z', 12.5, '{}');"
+        "INSERT INTO run_events(run_id, t, type, data) VALUES (1, '2024-01-01T00:00:07.300Z', 'heartbeat', '{}');"
+        "PRAGMA user_version = 1;";
+    ASSERT_EQ(sqlite3_exec(db, old_rows, nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  Store s(path);
+  const json r = *s.run(1);
+  EXPECT_TRUE(r.at("finished_at").is_null()) << r.dump();
+  EXPECT_TRUE(r.at("progress").at("eta_s").is_null());
+  EXPECT_EQ(r.at("last_heartbeat_at"), "2024-01-01T00:00:07.300Z");
 }
 
 TEST(Storage, PointsPageInOrderWithCursor) {
