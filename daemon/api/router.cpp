@@ -260,12 +260,29 @@ Response list_runs(const Request& req, Services& s, const PathParams&) {
   return json_response(200, page_json(s.store.runs(cursor_query(req), limit_query(req), state)));
 }
 
+/// 202 + Location for a run just queued or started (start, resume); a full
+/// queue is 429 with Retry-After.
+Response accepted_run(const std::function<json()>& start) {
+  try {
+    const json run = start();
+    Response r = json_response(202, run);
+    r.headers.emplace_back("Location", "/api/v1/runs/" + std::to_string(run.at("id").get<std::int64_t>()));
+    return r;
+  } catch (const QueueFull& e) {
+    Response r = problem_response(e.status(), e.title(), e.what(), e.pointer(), e.extra());
+    r.headers.emplace_back("Retry-After", std::to_string(e.retry_after_s()));
+    return r;
+  }
+}
+
 Response start_run(const Request& req, Services& s, const PathParams&) {
   const json body = parse_body(req);
-  const json run = s.runs.start(body);
-  Response r = json_response(202, run);
-  r.headers.emplace_back("Location", "/api/v1/runs/" + std::to_string(run.at("id").get<std::int64_t>()));
-  return r;
+  return accepted_run([&] { return s.runs.start(body); });
+}
+
+Response resume_run(const Request&, Services& s, const PathParams& p) {
+  const std::int64_t id = id_param(p);
+  return accepted_run([&] { return s.runs.resume(id); });
 }
 
 Response get_run(const Request&, Services& s, const PathParams& p) {
@@ -442,6 +459,7 @@ Router::Router() {
       {"POST", "/api/v1/runs", O, start_run},
       {"GET", "/api/v1/runs/{id}", V, get_run},
       {"POST", "/api/v1/runs/{id}/abort", O, abort_run},
+      {"POST", "/api/v1/runs/{id}/resume", O, resume_run},
       {"GET", "/api/v1/runs/{id}/result", V, run_result},
       {"GET", "/api/v1/runs/{id}/points", V, run_points},
       {"GET", "/api/v1/runs/{id}/samples", V, run_samples},

@@ -5,7 +5,7 @@
 // as aborted, the rig loop stops, the database closes.
 //
 //   ambd [--bind ADDR] [--port N] [--db FILE] [--web DIR] [--auth] [--config FILE]
-//        [--campaign-threads N] [--http-threads N] [--io sim|udp --peer-port N [--peer-address A]]
+//        [--campaign-threads N] [--max-queued-runs Q] [--http-threads N] [--io sim|udp --peer-port N [--peer-address A]]
 //        [--levitate] [--rt-priority P] [--rt-cpu C] [--no-lock-memory] [--watchdog-overruns N]
 //        [--sim-rig JSON] [--unbalance-kgm ME]
 //
@@ -25,6 +25,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -44,7 +45,8 @@ constexpr const char* kSafeControllerName = "PID (paper rig, safe)";
 int usage(int code) {
   std::fputs(
       "usage: ambd [--bind ADDR] [--port N] [--db FILE] [--web DIR] [--auth] [--config FILE]\n"
-      "            [--campaign-threads N] [--http-threads N] [--io sim|udp --peer-port N [--peer-address A]]\n"
+      "            [--campaign-threads N] [--max-queued-runs Q] [--http-threads N]\n"
+      "            [--io sim|udp --peer-port N [--peer-address A]]\n"
       "            [--levitate] [--rt-priority P] [--rt-cpu C] [--no-lock-memory] [--watchdog-overruns N]\n"
       "            [--sim-rig JSON] [--unbalance-kgm ME]\n"
       "       ambd token create --role viewer|operator [--db FILE]\n"
@@ -91,18 +93,11 @@ int token_command(int argc, char** argv) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  if (argc >= 3 && std::string(argv[1]) == "token" && std::string(argv[2]) == "create") {
-    try {
-      return token_command(argc, argv);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "ambd token create: %s\n", e.what());
-      return 1;
-    }
-  }
-  json cfg = json::object();
+/// The configuration from --config FILE and the flags (flags win), checked
+/// against schema/api_config. An exit status when ambd should stop here
+/// (--help, --version, a bad option).
+std::optional<int> read_config(int argc, char** argv, json& cfg) {
+  cfg = json::object();
   std::string config_file;
   for (int i = 1; i < argc; ++i)
     if (std::string(argv[i]) == "--config" && i + 1 < argc) config_file = argv[i + 1];
@@ -135,6 +130,7 @@ int main(int argc, char** argv) {
       else if (a == "--web") cfg["web"] = next("web");
       else if (a == "--auth") cfg["auth"] = true;
       else if (a == "--campaign-threads") cfg["campaign_threads"] = next_int("campaign_threads");
+      else if (a == "--max-queued-runs") cfg["max_queued_runs"] = next_int("max_queued_runs");
       else if (a == "--http-threads") cfg["http_threads"] = next_int("http_threads");
       else if (a == "--io") cfg["io"] = next("io");
       else if (a == "--peer-address") cfg["peer_address"] = next("peer_address");
@@ -156,6 +152,23 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ambd: bad option value (%s)\n", e.what());
     return usage(2);
   }
+
+  return std::nullopt;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 3 && std::string(argv[1]) == "token" && std::string(argv[2]) == "create") {
+    try {
+      return token_command(argc, argv);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "ambd token create: %s\n", e.what());
+      return 1;
+    }
+  }
+  json cfg;
+  if (auto code = read_config(argc, argv, cfg)) return *code;
 
   const std::string bind = cfg.value("bind", "127.0.0.1");
   const bool auth = cfg.value("auth", false);
@@ -213,6 +226,7 @@ int main(int argc, char** argv) {
 
     RunManagerOptions rmo;
     rmo.campaign_threads = cfg.value("campaign_threads", 2);
+    rmo.max_queued_runs = cfg.value("max_queued_runs", rmo.max_queued_runs);
     if (ro.io == "sim") rmo.sim_rig = sim_rig;
     RunManager runs(*store, hub, &rig, rmo);
 

@@ -23,6 +23,9 @@ def ok(desc, schema=None, status="200", ctype="application/json"):
     return {status: r}
 
 PROBLEM = {"description": "problem details (RFC 9457)", "content": {"application/problem+json": {"schema": ref("Problem")}}}
+RETRY = {"description": "the run queue is full (--max-queued-runs): problem details, and Retry-After in seconds",
+         "headers": {"Retry-After": {"schema": {"type": "integer", "minimum": 1}}},
+         "content": {"application/problem+json": {"schema": ref("Problem")}}}
 
 def errors(*codes):
     return {str(c): PROBLEM for c in codes}
@@ -80,10 +83,13 @@ paths = {
                   params=[LIMIT, CURSOR, q("state", {"enum": ["queued", "running", "completed", "aborted", "failed", "interrupted"]}, "filter")], tag="runs"),
         "post": op("start a run of any registered kind", {"202": {"description": "accepted; Location: /api/v1/runs/{id}", "headers": {"Location": {"schema": {"type": "string"}}},
                                                                    "content": {"application/json": {"schema": ref("Run")}}},
-                                                           **errors(400, 401, 403, 409, 413, 415, 422, 503)},
+                                                           **errors(400, 401, 403, 409, 413, 415, 422, 503), "429": RETRY},
                    request=body(ref("RunStart")), idempotent=True, tag="runs")},
     "/api/v1/runs/{id}": {"get": op("state, progress, params, provenance", {**ok("run", ref("Run")), **errors(401, 404)}, params=[ID], tag="runs")},
     "/api/v1/runs/{id}/abort": {"post": op("abort (state becomes aborted)", {"202": {"description": "aborted", "content": {"application/json": {"schema": ref("Run")}}}, **errors(401, 403, 404, 409)},
+        params=[ID], idempotent=True, tag="runs")},
+    "/api/v1/runs/{id}/resume": {"post": op("continue an interrupted, aborted or failed frf run: a new run (Location) that keeps its committed points and measures the rest",
+        {"202": {"description": "the new run, queued", "content": {"application/json": {"schema": ref("Run")}}}, **errors(401, 403, 404, 409, 415, 503), "429": RETRY},
         params=[ID], idempotent=True, tag="runs")},
     "/api/v1/runs/{id}/result": {"get": op("the run function's JSON output, or its main table as CSV",
         {"200": {"description": "result", "content": {"application/json": {"schema": {}}, "text/csv": {"schema": {"type": "string"}}}}, **errors(400, 401, 404, 409)},
@@ -140,7 +146,9 @@ components = {
             "id": {"type": "integer"}, "kind": {"type": "string"},
             "state": {"enum": ["queued", "running", "completed", "aborted", "failed", "interrupted"]},
             "progress": {"type": "object", "properties": {"done": {"type": "number"}, "total": {"type": "number"}, "fraction": {"type": "number"}, "eta_s": {"type": ["number", "null"]}}},
-            "created_at": {"type": "string"}, "started_at": {"type": ["string", "null"]}, "finished_at": {"type": ["string", "null"]},
+            "created_at": {"type": "string"}, "started_at": {"type": ["string", "null"]}, "finished_at": {"type": ["string", "null"], "description": "null until the run ends; stays null for an interrupted run (nobody saw it end)"},
+            "last_heartbeat_at": {"type": ["string", "null"], "description": "the last time the daemon running it said it was alive (every 100 ms while running)"},
+            "resumed_from_run_id": {"type": "integer"}, "resumed_by_run_id": {"type": "integer"},
             "params": {"type": "object"}, "provenance": {"type": "object"}, "error": {"type": "object"},
             "model_id": {"type": "integer"}, "controller_id": {"type": "integer"}, "frf_run_id": {"type": "integer"},
             "result_controller_id": {"type": "integer"}, "has_result": {"type": "boolean"}}},

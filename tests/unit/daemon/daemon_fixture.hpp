@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -30,19 +31,25 @@ inline std::string temp_db_path(const std::string& tag) {
 }
 
 struct DaemonFixture {
-  explicit DaemonFixture(bool auth = false, const std::string& db = temp_db_path("unit")) : store(db) {
+  /// `run_options`: the run manager's; `rig_setup` may change the live rig's
+  /// options (its truth, unbalance) before it starts.
+  explicit DaemonFixture(bool auth = false, const std::string& db = temp_db_path("unit"),
+                         RunManagerOptions run_options = {},
+                         const std::function<void(LiveRigOptions&)>& rig_setup = {})
+      : store(db) {
     LiveRigOptions ro;
     ro.policy.fifo = false;
     ro.policy.lock_memory = false;
     // SCHED_OTHER on a shared 2-core machine overruns in bursts; the tests
     // are about the daemon, not about this machine's latency.
     ro.watchdog_overruns = 100000;
+    if (rig_setup) rig_setup(ro);
     rig = std::make_unique<LiveRig>(ro, hub);
     nlohmann::json file = codec::run_design_command("design-pid", nlohmann::json{{"preset", "paper-rig"}});
     const auto safe = store.insert_controller("PID (paper rig, safe)", "pid", file, std::nullopt);
     safe_id = safe.at("id").get<std::int64_t>();
     rig->start(codec::controller_from_json(file), static_cast<std::uint32_t>(safe_id), "PID (paper rig, safe)");
-    runs = std::make_unique<RunManager>(store, hub, rig.get(), RunManagerOptions{});
+    runs = std::make_unique<RunManager>(store, hub, rig.get(), std::move(run_options));
     ServiceOptions so;
     so.auth_required = auth;
     so.web_dir = AMB_SOURCE_DIR "/web";

@@ -210,13 +210,19 @@ TEST(Router, UploadedControllerAndListsPage) {
   EXPECT_TRUE(page2.at("next_cursor").is_null());
 }
 
-TEST(Router, RigTimeRunsAreOneAtATimeRecordKeepsSamplesAndAbortWorks) {
+// Runs on the live rig are one at a time; since issue 13 a private
+// simulated rig-time run (kind rig) is not one of them: it is accepted while
+// a record owns the live rig (it used to be refused with 409 here), and a
+// second live run is what is refused.
+TEST(Router, LiveRigRunsAreOneAtATimeRecordKeepsSamplesAndAbortWorks) {
   DaemonFixture d;
   auto a = d.call("POST", "/api/v1/runs", R"({"kind":"record","params":{"seconds":30,"rate_hz":200,"chunk_s":0.05}})");
   ASSERT_EQ(a.status, 202) << a.body;
   const auto id = json::parse(a.body).at("id").get<std::int64_t>();
-  auto b = d.call("POST", "/api/v1/runs", R"({"kind":"rig","params":{"seconds":0.1}})");
+  auto b = d.call("POST", "/api/v1/runs", R"({"kind":"frf","params":{"live":true,"frequencies_hz":[20]}})");
   EXPECT_EQ(b.status, 409);
+  auto private_rig = d.call("POST", "/api/v1/runs", R"({"kind":"rig","params":{"seconds":0.1}})");
+  EXPECT_EQ(private_rig.status, 202) << private_rig.body;
   EXPECT_EQ(d.call("POST", "/api/v1/rig/commands", R"({"command":"levitate"})").status, 409);
   EXPECT_EQ(d.call_json("GET", "/api/v1/rig").at("run_id"), id);
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
