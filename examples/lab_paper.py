@@ -8,7 +8,9 @@ differs from the nominal model: kx +12 %, ki -7 %, 150 us delay, 0.5 um sensor n
 against it (kx, ki, delay); design LQG1 and LQG2 from the validated model; swap each onto the running rig
 and back; unbalance run-ups with PID, PID + LQG1, PID + LQG2; print the Table 3 comparison with ratios to PID
 as CSV -- the same table `amb paper --csv` writes for the same seed and FRF frequencies.
-Exit status: 0 done, 1 a run failed or a request was refused (its problem+json is printed).
+Exit status: 0 done; 1 a run it waited on ended failed, aborted or interrupted, or a request was refused (the
+run's error or the problem+json is printed); 2 the rig reported a fault (checked after levitating, after every
+swap, while waiting on runs and before printing the table).
 """
 import argparse
 import json
@@ -27,17 +29,23 @@ class ApiError(Exception):
     pass
 
 
+class RigFault(Exception):
+    pass
+
+
 class Client:
     def __init__(self, url, token=None, verbose=True):
         self.url = url.rstrip("/")
         self.token = token
         self.verbose = verbose
+        self.watch_rig = False  # once levitated: a fault ends the script
+        self.rig_checked = 0.0
 
     def request(self, method, path, body=None, headers=None):
         data = None if body is None else json.dumps(body).encode()
         req = urllib.request.Request(self.url + path, data=data, method=method)
         req.add_header("Accept", "application/json")
-        if data is not None:
+        if data is not None or method == "POST":  # every POST is JSON, bodyless ones too
             req.add_header("Content-Type", "application/json")
         if self.token:
             req.add_header("Authorization", "Bearer " + self.token)
@@ -59,6 +67,15 @@ class Client:
         if self.verbose:
             print(*a, file=sys.stderr, flush=True)
 
+    def check_rig(self, when):
+        """Raise RigFault when the rig is in fault (after levitating: the script expects it levitated)."""
+        self.rig_checked = time.monotonic()
+        _, _, rig = self.request("GET", "/api/v1/rig")
+        if rig.get("lifecycle") == "fault" or rig.get("fault", "none") != "none":
+            raise RigFault(f"rig fault {when}: lifecycle {rig.get('lifecycle')}, fault {rig.get('fault')}, "
+                           f"faults {rig.get('faults')}, speed {rig.get('speed_rpm', 0):.0f} rpm")
+        return rig
+
     def run(self, kind, params, **refs):
         """Start a run, follow its progress, return (run, result)."""
         body = {"kind": kind, "params": params}
@@ -76,6 +93,8 @@ class Client:
                 last = note
             if run["state"] in ("completed", "failed", "aborted", "interrupted"):
                 break
+            if self.watch_rig and time.monotonic() - self.rig_checked > 1.0:
+                self.check_rig(f"while {kind} run {run['id']} was {run['state']}")
             time.sleep(0.2)
         if run["state"] != "completed":
             raise ApiError(f"run {run['id']} ({kind}) {run['state']}: {run.get('error')}")
@@ -130,9 +149,13 @@ def main():
             ctrl[preset] = run["controller_id"]
         # Swap each onto the running rig (refused if it would be unstable), then back to the PID.
         c.request("POST", "/api/v1/rig/commands", {"command": "levitate"})
+        time.sleep(0.5)
+        c.check_rig("after levitating")
+        c.watch_rig = True
         for k in ("LQG1", "LQG2", "PID"):
             _, _, state = c.request("POST", f"/api/v1/controllers/{ctrl[k]}/activate")
             c.log(f"activated {k}: rig {state.get('lifecycle')}, active {state.get('active_controller')}")
+            c.check_rig(f"after activating {k}")
         # Run-ups; Table 3 of the LQG runs read at the PID's resonances (the same modes).
         rows = []
         base = None
@@ -151,11 +174,15 @@ def main():
                     a_, b_ = row[f + "_um"], base[p][f + "_um"]
                     row[f + "_ratio"] = a_ / b_ if isinstance(a_, (int, float)) and isinstance(b_, (int, float)) and b_ > 0 else None
                 rows.append(row)
+        c.check_rig("at the end")
         sys.stdout.write(table3_csv(rows))
         return 0
     except ApiError as e:
         print(str(e), file=sys.stderr)
         return 1
+    except RigFault as e:
+        print(str(e), file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

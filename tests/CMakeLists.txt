@@ -77,6 +77,11 @@ if(Python3_FOUND)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/lab_script_test.py
             --ambd $<TARGET_FILE:ambd> --amb $<TARGET_FILE:amb>)
   set_tests_properties(examples.lab_script PROPERTIES LABELS integration TIMEOUT 600)
+  # README.md's curl block, run as pasted against a fresh ambd (issue 12: it did not run).
+  add_test(NAME examples.readme_curl
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/readme_curl_test.py
+            --ambd $<TARGET_FILE:ambd>)
+  set_tests_properties(examples.readme_curl PROPERTIES LABELS integration TIMEOUT 900)
 endif()
 # The dashboard in Debian's chromium (playwright-core) against a real ambd.
 add_test(NAME browser.dashboard COMMAND ${CMAKE_COMMAND} -E env AMB_AMBD=$<TARGET_FILE:ambd>

@@ -235,7 +235,10 @@ class RunsOverWebSocket(unittest.TestCase):
         try:
             run = start_run({"kind": "record", "params": {"seconds": 60, "rate_hz": 100}})
             wait_until(lambda: op("GET", "/api/v1/runs/%d" % run)[2]["state"] == "running", 10)
-            self.assertEqual(op("POST", "/api/v1/runs", {"kind": "rig", "params": {"seconds": 0.1}})[0], 409)
+            # The record owns the live rig: a second live run is refused. A private simulated rig-time run
+            # (kind rig) is not a live run and is accepted since issue 13 (it used to be 409 here).
+            self.assertEqual(op("POST", "/api/v1/runs", {"kind": "frf", "params": {"live": True, "frequencies_hz": [20]}})[0], 409)
+            self.assertEqual(op("POST", "/api/v1/runs", {"kind": "rig", "params": {"seconds": 0.1}})[0], 202)
             st, _, r = op("POST", "/api/v1/runs/%d/abort" % run)
             self.assertEqual((st, r["state"]), (202, "aborted"))
             wait_until(lambda: w.of("run_state", run_id=run, state="aborted"), 10)
@@ -268,6 +271,81 @@ class RunsOverWebSocket(unittest.TestCase):
         self.assertEqual(r["state"], "completed", r)
         st, _, pts = op("GET", "/api/v1/runs/%d/points?limit=5" % run)
         self.assertGreater(len(pts["items"]), 0)
+
+
+JSON = {"Content-Type": "application/json"}  # on every POST, bodyless ones too
+
+
+class RunRequests(unittest.TestCase):
+    def test_parameters_checked_against_each_other_before_a_run_starts(self):
+        before = len(op("GET", "/api/v1/runs?limit=500")[2]["items"])
+        for body, pointer in [({"kind": "runup", "params": {"max_rpm": 800}}, "/params/max_rpm"),
+                              ({"kind": "runup", "params": {"table3_at_rpm": [1e9]}}, "/params/table3_at_rpm/0"),
+                              ({"kind": "step-test", "params": {"t_on_s": 1.0}}, "/params/t_on_s")]:
+            st, h, p = op("POST", "/api/v1/runs", body)
+            self.assertEqual((st, p.get("pointer")), (422, pointer), p)
+            self.assertIn("problem+json", h["Content-Type"])
+        self.assertIn("900", op("POST", "/api/v1/runs", {"kind": "runup", "params": {"max_rpm": 800}})[2]["detail"])
+        self.assertEqual(len(op("GET", "/api/v1/runs?limit=500")[2]["items"]), before)
+
+    def test_simulated_runup_leaves_the_live_rig_to_the_operator(self):
+        # A daemon of its own: levitating the shared one would change the rig the other tests find.
+        d = Daemon(ARGS.ambd, os.path.join(TMP, "operator.sqlite"))
+        try:
+            st, _, r = d.http("POST", "/api/v1/runs", {"kind": "runup", "params": {"accel_rpm_s": 20}})
+            self.assertEqual(st, 202, r)
+            wait_until(lambda: d.http("GET", "/api/v1/runs/%d" % r["id"])[2]["state"] == "running", 60)
+            st, _, rig = d.http("POST", "/api/v1/rig/commands", {"command": "levitate"})
+            self.assertEqual(st, 200, rig)
+            self.assertNotIn("run_id", rig)
+            self.assertEqual(d.http("GET", "/api/v1/runs/%d" % r["id"])[2]["state"], "running")
+            self.assertEqual(d.http("POST", "/api/v1/runs/%d/abort" % r["id"], headers=JSON)[0], 202)
+        finally:
+            d.stop()
+
+    def test_the_run_queue_is_bounded(self):
+        """Issue 12: 500 design POSTs were all accepted with a queue of 328. Now every one is answered, 202 or
+        429 with Retry-After, the queue never holds more than --max-queued-runs (16), and the daemon stays
+        healthy."""
+        import concurrent.futures
+        bound = 16
+        samples = []
+        stop = threading.Event()
+
+        def sample():
+            while not stop.is_set():
+                items = op("GET", "/api/v1/runs?state=queued&limit=500")[2]["items"]
+                samples.append(len(items))
+                time.sleep(0.02)
+
+        sampler = threading.Thread(target=sample)
+        sampler.start()
+        try:
+            with concurrent.futures.ThreadPoolExecutor(16) as pool:
+                answers = list(pool.map(lambda _: op("POST", "/api/v1/runs", {"kind": "design-pid"}), range(500)))
+        finally:
+            stop.set()
+            sampler.join()
+        codes = [a[0] for a in answers]
+        self.assertEqual(len(codes), 500)
+        self.assertEqual(set(codes) - {202, 429}, set(), codes)
+        accepted, refused = codes.count(202), codes.count(429)
+        print("queue: %d accepted, %d refused with 429, at most %d queued in %d samples"
+              % (accepted, refused, max(samples), len(samples)))
+        self.assertGreater(refused, 0)
+        self.assertGreaterEqual(accepted, bound)
+        self.assertLessEqual(max(samples), bound)
+        for st, h, p in answers:
+            if st == 429:
+                self.assertGreaterEqual(int(h["Retry-After"]), 1)
+                self.assertIn("problem+json", h["Content-Type"])
+                self.assertEqual(p["status"], 429)
+        t0 = time.monotonic()
+        self.assertEqual(D.http("GET", "/api/v1/health")[2]["status"], "ok")
+        self.assertLess(time.monotonic() - t0, 2.0)
+        wait_until(lambda: not op("GET", "/api/v1/runs?state=queued")[2]["items"]
+                   and not op("GET", "/api/v1/runs?state=running")[2]["items"], 300, 0.5)
+        self.assertEqual(op("POST", "/api/v1/runs", {"kind": "design-pid"})[0], 202)
 
 
 class Shutdown(unittest.TestCase):

@@ -9,7 +9,16 @@ agrees with the same campaign run privately on the same simulated rig within
 what the two noise realisations allow (in-plane |G| within 15 % where the
 coherence is high); a live run-up reaches its speed with rows on the way; a
 controller cannot be given to a live campaign; and the excitation is off
-again afterwards (the rig stays levitated, no fault)."""
+again afterwards (the rig stays levitated, no fault).
+
+And a live run during which the rig faults ends failed with the cause (issue
+12). The fault is forced physically: a daemon whose simulated rig carries 20
+times the default unbalance (--unbalance-kgm 2e-4) touches down on its way
+through the first resonance, near 3,000 rpm. A live run-up through it, and a
+record run started while the operator spins the rig up, both end failed with
+"rig fault: touchdown at N rpm" (N on the way up, not the speed after the
+trip); the record keeps the samples it took."""
+import re
 import argparse
 import os
 import sys
@@ -95,6 +104,29 @@ def main():
             check(rig["lifecycle"] == "levitated" and rig["fault"] == "none", "rig levitated, no fault after the live campaigns")
         finally:
             d.stop()
+        for how in ("runup", "record"):
+            d = Daemon(a.ambd, os.path.join(tmp, "fault_%s.sqlite" % how), extra=("--unbalance-kgm", "2e-4"))
+            try:
+                st, _, _ = d.http("POST", "/api/v1/rig/commands", {"command": "levitate"})
+                time.sleep(0.5)
+                if how == "runup":
+                    r = start(d, {"kind": "runup", "params": {"live": True, "max_rpm": 8000, "accel_rpm_s": 2000,
+                                                               "settle_s": 0.2, "dwell_s": 0.2}})
+                else:
+                    d.http("POST", "/api/v1/rig/commands", {"command": "speed", "speed_rpm": 6000})
+                    r = start(d, {"kind": "record", "params": {"seconds": 30, "rate_hz": 100}})
+                err = r.get("error") or {}
+                m = re.fullmatch(r"rig fault: touchdown at (\d+) rpm", err.get("detail", ""))
+                check(r["state"] == "failed" and err.get("type") == "rig_fault" and err.get("cause") == "touchdown"
+                      and m is not None and 1000 < int(m.group(1)) < 6000,
+                      f"a live {how} during which the rig touches down ends failed with the cause ({r['state']}: {err})")
+                _, _, rig = d.http("GET", "/api/v1/rig")
+                check(rig["lifecycle"] == "fault", f"the rig reports the fault ({rig['lifecycle']}, {rig['fault']})")
+                if how == "record":
+                    _, h, _ = d.http("GET", f"/api/v1/runs/{r['id']}/samples?format=binary", raw=True)
+                    check(int(h.get("X-Amb-Samples", 0)) > 10, "the failed record keeps its samples")
+            finally:
+                d.stop()
     print("FAILED: %d" % len(failures) if failures else "all passed")
     return 1 if failures else 0
 

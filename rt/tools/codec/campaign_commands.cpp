@@ -410,6 +410,56 @@ json with_overrides(json base, const json& over) {
   return base;
 }
 
+/// Table 3 of the three run-ups, each row with its ratios to PID's.
+json paper_table3(const json& runups) {
+  json t3 = json::array();
+  const json& pid_rows = runups.at("PID").at("table3").at("rows");
+  for (const char* k : {"PID", "LQG1", "LQG2"}) {
+    const json& rows = runups.at(k).at("table3").at("rows");
+    for (size_t p = 0; p < rows.size(); ++p) {
+      json row = rows[p];
+      row["controller"] = k;
+      for (const char* f : {"low_um", "first_um", "second_um"}) {
+        const json& a = rows[p][f];
+        const json& b = pid_rows[p][f];
+        row[std::string(f).substr(0, std::string(f).size() - 3) + "_ratio"] =
+            a.is_number() && b.is_number() && b.get<double>() > 0 ? json(a.get<double>() / b.get<double>()) : json(nullptr);
+      }
+      t3.push_back(row);
+    }
+  }
+  return t3;
+}
+
+/// The paper's pattern, evaluated on Table 3 (not enforced).
+json paper_pattern(const json& t3) {
+  auto ratio = [&](const char* k, size_t plane, const char* f) {
+    for (const auto& r : t3)
+      if (r["controller"] == k && r["plane"] == campaign::kPlaneNames[plane] && r[f].is_number()) return r[f].get<double>();
+    return std::nan("");
+  };
+  // Each criterion: the ratios it looks at, and met = all below (above) the
+  // bound, or null when a ratio does not exist (PID shows no such resonance).
+  auto criterion = [&](const std::vector<std::pair<const char*, size_t>>& which, const char* field, double bound,
+                       bool below) {
+    json values = json::array();
+    bool met = true, defined = true;
+    for (const auto& [k, p] : which) {
+      const double v = ratio(k, p, field);
+      values.push_back({{"controller", k}, {"plane", campaign::kPlaneNames[p]}, {"ratio", std::isnan(v) ? json() : json(v)}});
+      if (std::isnan(v)) defined = false;
+      else met = met && (below ? v < bound : v >= bound);
+    }
+    return json{{"met", defined ? json(met) : json()}, {"bound", bound}, {"values", values}};
+  };
+  return {
+      {"lqg1_first_below_10pct_all_planes", criterion({{"LQG1", 0}, {"LQG1", 1}, {"LQG1", 2}}, "first_ratio", 0.1, true)},
+      {"lqg2_first_below_20pct_amb_planes", criterion({{"LQG2", 0}, {"LQG2", 2}}, "first_ratio", 0.2, true)},
+      {"lqg2_second_below_50pct_amb_planes", criterion({{"LQG2", 0}, {"LQG2", 2}}, "second_ratio", 0.5, true)},
+      {"low_speed_response_grows",
+       criterion({{"LQG1", 0}, {"LQG1", 1}, {"LQG1", 2}, {"LQG2", 0}, {"LQG2", 1}, {"LQG2", 2}}, "low_ratio", 1.0, false)}};
+}
+
 }  // namespace
 
 json run_paper(const json& req, const RunContext& ctx) {
@@ -505,50 +555,9 @@ json run_paper(const json& req, const RunContext& ctx) {
     r.erase("orbits");
     out["runups"][k] = r;
   }
-  // 6. Table 3 with ratios to PID.
-  json t3 = json::array();
-  const json& pid_rows = out["runups"]["PID"]["table3"]["rows"];
-  for (const char* k : {"PID", "LQG1", "LQG2"}) {
-    const json& rows = out["runups"][k]["table3"]["rows"];
-    for (size_t p = 0; p < rows.size(); ++p) {
-      json row = rows[p];
-      row["controller"] = k;
-      for (const char* f : {"low_um", "first_um", "second_um"}) {
-        const json& a = rows[p][f];
-        const json& b = pid_rows[p][f];
-        row[std::string(f).substr(0, std::string(f).size() - 3) + "_ratio"] =
-            a.is_number() && b.is_number() && b.get<double>() > 0 ? json(a.get<double>() / b.get<double>()) : json(nullptr);
-      }
-      t3.push_back(row);
-    }
-  }
-  out["table3"] = t3;
-  // The paper's pattern, evaluated (not enforced).
-  auto ratio = [&](const char* k, size_t plane, const char* f) {
-    for (const auto& r : t3)
-      if (r["controller"] == k && r["plane"] == campaign::kPlaneNames[plane] && r[f].is_number()) return r[f].get<double>();
-    return std::nan("");
-  };
-  // Each criterion: the ratios it looks at, and met = all below (above) the
-  // bound, or null when a ratio does not exist (PID shows no such resonance).
-  auto criterion = [&](const std::vector<std::pair<const char*, size_t>>& which, const char* field, double bound,
-                       bool below) {
-    json values = json::array();
-    bool met = true, defined = true;
-    for (const auto& [k, p] : which) {
-      const double v = ratio(k, p, field);
-      values.push_back({{"controller", k}, {"plane", campaign::kPlaneNames[p]}, {"ratio", std::isnan(v) ? json() : json(v)}});
-      if (std::isnan(v)) defined = false;
-      else met = met && (below ? v < bound : v >= bound);
-    }
-    return json{{"met", defined ? json(met) : json()}, {"bound", bound}, {"values", values}};
-  };
-  out["paper_pattern"] = {
-      {"lqg1_first_below_10pct_all_planes", criterion({{"LQG1", 0}, {"LQG1", 1}, {"LQG1", 2}}, "first_ratio", 0.1, true)},
-      {"lqg2_first_below_20pct_amb_planes", criterion({{"LQG2", 0}, {"LQG2", 2}}, "first_ratio", 0.2, true)},
-      {"lqg2_second_below_50pct_amb_planes", criterion({{"LQG2", 0}, {"LQG2", 2}}, "second_ratio", 0.5, true)},
-      {"low_speed_response_grows",
-       criterion({{"LQG1", 0}, {"LQG1", 1}, {"LQG1", 2}, {"LQG2", 0}, {"LQG2", 1}, {"LQG2", 2}}, "low_ratio", 1.0, false)}};
+  // 6. Table 3 with ratios to PID, and the paper's pattern evaluated on it.
+  out["table3"] = paper_table3(out["runups"]);
+  out["paper_pattern"] = paper_pattern(out["table3"]);
   out["controllers"] = controllers;
   out["elapsed_s"] = seconds_since(t0);
   ctx.report(100, 100);
