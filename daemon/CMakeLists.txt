@@ -11,7 +11,8 @@ add_custom_command(OUTPUT ${_gen}/migrations.cpp
   COMMAND ${CMAKE_COMMAND} -DOUT=${_gen}/migrations.cpp -DFUNC=embedded_migrations
           "-DFILES=${_migrations_arg}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_files.cmake
   DEPENDS ${_migrations} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_files.cmake
-  COMMENT "Embedding SQL migrations")
+  COMMENT "Embedding SQL migrations"
+  VERBATIM)  # quoted for the shell: with two or more files the "|" list separator is a pipe otherwise
 add_custom_command(OUTPUT ${_gen}/openapi.cpp
   COMMAND ${CMAKE_COMMAND} -DOUT=${_gen}/openapi.cpp -DFUNC=embedded_openapi
           -DFILES=${PROJECT_SOURCE_DIR}/schema/openapi.json -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_files.cmake
