@@ -3,7 +3,8 @@
 #   amb_daemon_core  storage, auth, runs, live rig, stream hub, router and
 #                    handlers: no Beast, unit-tested without sockets;
 #   amb_daemon_net   daemon/net/http_server.cpp: listener, HTTP and WebSocket
-#                    sessions on one io_context (the only Beast TU).
+#                    sessions on one io_context (the only Beast TU), and the
+#                    handler lanes (net/work_lane.cpp, no Beast).
 set(_gen ${CMAKE_BINARY_DIR}/generated/daemon)
 file(GLOB _migrations CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/migrations/*.sql)
 string(REPLACE ";" "|" _migrations_arg "${_migrations}")
@@ -30,9 +31,10 @@ target_link_libraries(amb_daemon_core PUBLIC amb_codec SQLite::SQLite3 PkgConfig
 target_compile_definitions(amb_daemon_core PUBLIC AMB_VERSION="${PROJECT_VERSION}"
   AMB_DEFAULT_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 
-add_library(amb_daemon_net STATIC ${CMAKE_CURRENT_SOURCE_DIR}/net/http_server.cpp)
+add_library(amb_daemon_net STATIC ${CMAKE_CURRENT_SOURCE_DIR}/net/http_server.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/net/work_lane.cpp)
 target_link_libraries(amb_daemon_net PUBLIC amb_daemon_core Boost::headers PRIVATE amb_warnings)
 target_compile_definitions(amb_daemon_net PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW BOOST_ASIO_NO_DEPRECATED)
 
-add_executable(ambd ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp)
+add_executable(ambd ${CMAKE_CURRENT_SOURCE_DIR}/app/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/app/token_cli.cpp)
 target_link_libraries(ambd PRIVATE amb_daemon_net amb_warnings)

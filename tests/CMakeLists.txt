@@ -57,7 +57,7 @@ add_test(NAME layering.core_has_no_json_or_net COMMAND ${CMAKE_COMMAND}
 # a real ambd on a loopback port, the kill -9 crash-safety loop, and the fuzz
 # targets' ctest hook (AMB_FUZZ=1; see tests/fuzz/run.sh).
 if(TARGET ambd)
-amb_unit_tests(test_daemon daemon amb_daemon_core)
+amb_unit_tests(test_daemon daemon amb_daemon_core amb_daemon_net)
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_FOUND)
   add_test(NAME daemon.integration
@@ -72,6 +72,12 @@ if(Python3_FOUND)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_live_campaign_test.py
             --ambd $<TARGET_FILE:ambd>)
   set_tests_properties(daemon.live_campaigns PROPERTIES LABELS integration TIMEOUT 300)
+  # Control before computation: rig commands and /health under Campbell load and CPU hogs (timings
+  # in its output); serial, as it loads every core on purpose.
+  add_test(NAME daemon.control_lanes
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_control_lane_test.py
+            --ambd $<TARGET_FILE:ambd>)
+  set_tests_properties(daemon.control_lanes PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
   # The lab script's Table 3 equals the CLI's end-to-end command's (issue: ship it).
   add_test(NAME examples.lab_script
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/lab_script_test.py

@@ -35,9 +35,13 @@ const char* problem_slug(int status) {
     case 405: return "method-not-allowed";
     case 409: return "conflict";
     case 413: return "payload-too-large";
+    case 414: return "uri-too-long";
     case 415: return "unsupported-media-type";
+    case 421: return "misdirected-request";
     case 422: return "validation";
     case 426: return "upgrade-required";
+    case 429: return "too-many-requests";
+    case 431: return "request-header-fields-too-large";
     case 503: return "unavailable";
     default: return status >= 500 ? "internal" : "error";
   }
@@ -55,6 +59,18 @@ Response problem_response(int status, const std::string& title, const std::strin
   Response r = json_response(status, j);
   r.content_type = "application/problem+json";
   return r;
+}
+
+bool is_json_media_type(std::string_view content_type) {
+  std::string t(content_type.substr(0, content_type.find(';')));
+  for (auto& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  while (!t.empty() && (t.back() == ' ' || t.back() == '\t')) t.pop_back();
+  while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.erase(0, 1);
+  if (t == "application/json") return true;
+  const std::string prefix = "application/", suffix = "+json";
+  return t.size() > prefix.size() + suffix.size() && t.compare(0, prefix.size(), prefix) == 0 &&
+         t.compare(t.size() - suffix.size(), suffix.size(), suffix) == 0 &&
+         t.find('/', prefix.size()) == std::string::npos;
 }
 
 std::string url_decode(const std::string& s) {

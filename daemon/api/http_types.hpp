@@ -29,6 +29,7 @@ struct Request {
   std::map<std::string, std::string> query;
   std::map<std::string, std::string> headers;  ///< lower-case names
   std::string body;
+  std::string remote_address;  ///< the peer's IP address ("127.0.0.1"); empty when not from a socket
 
   [[nodiscard]] std::string header(const std::string& lower_name) const {
     auto it = headers.find(lower_name);
@@ -77,6 +78,10 @@ Response problem_response(int status, const std::string& title, const std::strin
 /// literal out of double range, "1e999", is out_of_range 406) as
 /// ConfigError: every bad body is the client's error, never a 500.
 nlohmann::json parse_request_json(std::string_view text);
+
+/// Content-Type names JSON: media type application/json or application/*+json
+/// (parameters such as charset ignored, case-insensitive).
+bool is_json_media_type(std::string_view content_type);
 
 /// "a=1&b=x%20y" -> {a:1, b:"x y"}; path part of target split off.
 void split_target(const std::string& target, std::string& path, std::map<std::string, std::string>& query);

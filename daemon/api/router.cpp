@@ -7,6 +7,8 @@
 #include <thread>
 
 #include "daemon/api/csv.hpp"
+#include "daemon/api/request_params.hpp"
+#include "daemon/api/token_routes.hpp"
 #include "rt/core/error.hpp"
 #include "rt/tools/codec/design_commands.hpp"
 #include "rt/tools/codec/model_commands.hpp"
@@ -59,6 +61,12 @@ bool match_pattern(const std::string& pattern, const std::string& path, PathPara
 namespace {
 
 constexpr double kRpmLimit = 10000.0;
+// What one model GET may ask of the compute lane (docs/API.md). A Campbell
+// point is a closed-loop eigenproblem of the whole design plant; 400 of them
+// are seconds of one core, 2000 were minutes.
+constexpr double kModelMaxRpm = 30000.0;
+constexpr int kCampbellMaxPoints = 400;
+constexpr int kModesMaxCount = 64;
 
 json parse_body(const Request& req) {
   if (req.body.empty()) throw ApiError(400, "Empty body", "a JSON body is required");
@@ -67,42 +75,6 @@ json parse_body(const Request& req) {
   } catch (const ConfigError& e) {
     throw ApiError(400, "Malformed JSON", e.detail());
   }
-}
-
-std::int64_t id_param(const PathParams& p, const char* name = "id") {
-  const std::string& v = p.at(name);
-  if (v.empty() || v.size() > 18 || v.find_first_not_of("0123456789") != std::string::npos)
-    throw ApiError(404, "Not found", std::string("'") + v + "' is not an id");
-  return std::stoll(v);
-}
-
-double number_query(const Request& r, const std::string& k, double def, double lo, double hi) {
-  auto it = r.query.find(k);
-  if (it == r.query.end() || it->second.empty()) return def;
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(it->second, &used);
-    if (used != it->second.size() || !(v >= lo && v <= hi)) throw std::out_of_range(k);
-    return v;
-  } catch (const std::exception&) {
-    std::ostringstream os;
-    os << "query parameter " << k << " must be a number in [" << lo << ", " << hi << "]";
-    throw ApiError(400, "Bad query parameter", os.str(), "", {{"parameter", k}});
-  }
-}
-
-int limit_query(const Request& r) { return static_cast<int>(number_query(r, "limit", 50, 1, 500)); }
-
-std::optional<std::int64_t> cursor_query(const Request& r) {
-  auto it = r.query.find("cursor");
-  if (it == r.query.end() || it->second.empty()) return std::nullopt;
-  if (it->second.size() > 18 || it->second.find_first_not_of("0123456789") != std::string::npos)
-    throw ApiError(400, "Bad cursor", "cursor is not one this server handed out", "", {{"parameter", "cursor"}});
-  return std::stoll(it->second);
-}
-
-json page_json(const Page& p) {
-  return {{"items", p.items}, {"next_cursor", p.next_cursor ? json(std::to_string(*p.next_cursor)) : json(nullptr)}};
 }
 
 Response created(const json& body, const std::string& location) {
@@ -189,15 +161,15 @@ Response get_model(const Request&, Services& s, const PathParams& p) {
 Response model_modes(const Request& req, Services& s, const PathParams& p) {
   const json m = get_model_or_404(s, id_param(p));
   json r = {{"rotor", m.at("rotor")}};
-  r["speed_rpm"] = number_query(req, "speed_rpm", 0, 0, 100000);
-  if (req.has_query("count")) r["count"] = static_cast<int>(number_query(req, "count", 8, 1, 200));
+  r["speed_rpm"] = number_query(req, "speed_rpm", 0, 0, kModelMaxRpm);
+  if (req.has_query("count")) r["count"] = static_cast<int>(number_query(req, "count", 8, 1, kModesMaxCount));
   return json_response(200, codec::run_model_command("modes", r));
 }
 
 Response model_campbell(const Request& req, Services& s, const PathParams& p) {
   const json m = get_model_or_404(s, id_param(p));
-  const double max_rpm = number_query(req, "max_rpm", 12000, 1, 100000);
-  const int points = static_cast<int>(number_query(req, "points", 61, 2, 2000));
+  const double max_rpm = number_query(req, "max_rpm", 12000, 1, kModelMaxRpm);
+  const int points = static_cast<int>(number_query(req, "points", 61, 2, kCampbellMaxPoints));
   json r = {{"rotor", m.at("rotor")}, {"speed_range", {{"from_rpm", 0}, {"to_rpm", max_rpm}, {"count", points}}}};
   return json_response(200, codec::run_design_command("campbell-cl", r));
 }
@@ -423,6 +395,7 @@ Response static_file(const Request& req, Services& s) {
 
 Router::Router() {
   const Role V = Role::kViewer, O = Role::kOperator, N = Role::kNone;
+  const Lane C = Lane::kCompute;
   routes_ = {
       {"GET", "/api/v1/health", N, health},
       {"GET", "/api/v1/openapi.json", N, openapi},
@@ -430,43 +403,27 @@ Router::Router() {
       {"GET", "/api/v1/rig", V, rig_state},
       {"POST", "/api/v1/rig/commands", O, rig_command},
       {"GET", "/api/v1/models", V, list_models},
-      {"POST", "/api/v1/models", O, create_model},
+      {"POST", "/api/v1/models", O, create_model, C},
       {"GET", "/api/v1/models/{id}", V, get_model},
-      {"GET", "/api/v1/models/{id}/modes", V, model_modes},
-      {"GET", "/api/v1/models/{id}/campbell", V, model_campbell},
+      {"GET", "/api/v1/models/{id}/modes", V, model_modes, C},
+      {"GET", "/api/v1/models/{id}/campbell", V, model_campbell, C},
       {"GET", "/api/v1/controllers", V, list_controllers},
-      {"POST", "/api/v1/controllers", O, create_controller},
+      {"POST", "/api/v1/controllers", O, create_controller, C},
       {"GET", "/api/v1/controllers/{id}", V, get_controller},
+      // A swap is a rig command (DESIGN.md section 8): control lane, although its check computes (~0.1 s).
       {"POST", "/api/v1/controllers/{id}/activate", O, activate_controller},
       {"GET", "/api/v1/runs", V, list_runs},
-      {"POST", "/api/v1/runs", O, start_run},
+      {"POST", "/api/v1/runs", O, start_run, C},
       {"GET", "/api/v1/runs/{id}", V, get_run},
       {"POST", "/api/v1/runs/{id}/abort", O, abort_run},
-      {"GET", "/api/v1/runs/{id}/result", V, run_result},
-      {"GET", "/api/v1/runs/{id}/points", V, run_points},
-      {"GET", "/api/v1/runs/{id}/samples", V, run_samples},
+      {"GET", "/api/v1/runs/{id}/result", V, run_result, C},
+      {"GET", "/api/v1/runs/{id}/points", V, run_points, C},
+      {"GET", "/api/v1/runs/{id}/samples", V, run_samples, C},
       {"GET", "/api/v1/stream", V, stream_without_upgrade},
+      {"GET", "/api/v1/tokens", O, list_tokens},
+      {"GET", "/api/v1/tokens/audit", O, token_audit},
+      {"POST", "/api/v1/tokens/{id}/revoke", O, revoke_token},
   };
-}
-
-std::optional<Role> Router::authenticate(const Request& req, Services& s, Response& error) {
-  if (!s.options.auth_required) return Role::kOperator;
-  std::string token;
-  const std::string h = req.header("authorization");
-  if (h.size() > 7 && (h.compare(0, 7, "Bearer ") == 0 || h.compare(0, 7, "bearer ") == 0)) token = h.substr(7);
-  else if (auto it = req.query.find("access_token"); it != req.query.end()) token = it->second;
-  if (token.empty()) {
-    error = problem_response(401, "Unauthorized", "a bearer token is required (Authorization: Bearer TOKEN)");
-    error.headers.emplace_back("WWW-Authenticate", "Bearer");
-    return std::nullopt;
-  }
-  const auto role = s.store.token_role(hash_hex(token));
-  if (!role) {
-    error = problem_response(401, "Unauthorized", "unknown token");
-    error.headers.emplace_back("WWW-Authenticate", "Bearer error=\"invalid_token\"");
-    return std::nullopt;
-  }
-  return *role == "operator" ? Role::kOperator : Role::kViewer;
 }
 
 Response Router::handle(const Request& req, Services& s) const {
@@ -485,21 +442,32 @@ Response Router::handle(const Request& req, Services& s) const {
   }
 }
 
-Response Router::dispatch(const Request& req, Services& s) const {
-  if (req.path.compare(0, 5, "/api/") != 0) return static_file(req, s);
-  const Route* route = nullptr;
-  PathParams params;
-  std::string allow;
+const Route* Router::find_route(const Request& req, PathParams& params, std::string& allow) const {
   for (const auto& r : routes_) {
     PathParams p;
     if (!match_pattern(r.pattern, req.path, p)) continue;
     if (r.method == req.method || (req.method == "HEAD" && r.method == "GET")) {
-      route = &r;
       params = std::move(p);
-      break;
+      return &r;
     }
     allow += (allow.empty() ? "" : ", ") + r.method;
   }
+  return nullptr;
+}
+
+Lane Router::lane(const Request& req) const {
+  if (req.path.compare(0, 5, "/api/") != 0) return Lane::kControl;
+  PathParams params;
+  std::string allow;
+  const Route* route = find_route(req, params, allow);
+  return route == nullptr ? Lane::kControl : route->lane;
+}
+
+Response Router::dispatch(const Request& req, Services& s) const {
+  if (req.path.compare(0, 5, "/api/") != 0) return static_file(req, s);
+  PathParams params;
+  std::string allow;
+  const Route* route = find_route(req, params, allow);
   if (route == nullptr) {
     if (!allow.empty()) {
       Response r = problem_response(405, "Method not allowed", req.method + " " + req.path + "; allowed: " + allow);
@@ -519,10 +487,11 @@ Response Router::dispatch(const Request& req, Services& s) const {
   if (req.body.size() > s.options.body_limit)
     return problem_response(413, "Payload too large",
                             "the body limit is " + std::to_string(s.options.body_limit) + " bytes");
-  if (req.method == "POST" && !req.body.empty()) {
+  if (req.method == "POST" && !is_json_media_type(req.header("content-type"))) {
     const std::string ct = req.header("content-type");
-    if (!ct.empty() && ct.find("application/json") == std::string::npos && ct.find("+json") == std::string::npos)
-      return problem_response(415, "Unsupported media type", "bodies are application/json, not " + ct);
+    return problem_response(415, "Unsupported media type",
+                            ct.empty() ? "every POST says Content-Type: application/json, also one without a body"
+                                       : "POST bodies are application/json, not " + ct);
   }
   const std::string key = req.method == "POST" ? req.header("idempotency-key") : std::string();
   if (!key.empty()) {

@@ -1,8 +1,11 @@
 // The REST API as data: a route table of (method, path pattern, role,
-// handler), matched by path segments, plus the cross-cutting concerns every
-// route shares, applied once here rather than in each handler:
-//  - authentication and roles (viewer reads, operator acts; 401 / 403),
-//  - body size limit (413), content type (415), JSON syntax (400),
+// handler, lane), matched by path segments, plus the cross-cutting concerns
+// every route shares, applied once here rather than in each handler:
+//  - authentication and roles (viewer reads, operator acts; 401 / 403;
+//    failed tokens throttled, 429: daemon/api/token_guard.hpp),
+//  - body size limit (413), content type (415: every POST, with a body or
+//    not, says application/json, which a cross-site no-cors request cannot),
+//    JSON syntax (400),
 //  - Idempotency-Key on POST (same key + same body -> the stored first
 //    response; same key + other body -> 422),
 //  - exceptions -> RFC 9457 problem+json (ApiError as thrown, ConfigError
@@ -14,11 +17,13 @@
 
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "daemon/api/http_types.hpp"
+#include "daemon/api/token_guard.hpp"
 #include "daemon/rig/live_rig.hpp"
 #include "daemon/runs/run_manager.hpp"
 #include "daemon/storage/store.hpp"
@@ -42,16 +47,25 @@ struct Services {
   LiveRig& rig;
   StreamHub& hub;
   ServiceOptions options;
+  std::shared_ptr<TokenGuard> token_guard = std::make_shared<TokenGuard>();
 };
 
 using PathParams = std::map<std::string, std::string>;
 using Handler = std::function<Response(const Request&, Services&, const PathParams&)>;
+
+/// Which handler pool of the HTTP server answers a route (DESIGN.md section
+/// 8, control before computation): the control lane (rig commands and state,
+/// controller swaps, health, small reads) never waits behind the compute lane
+/// (modes, Campbell, model and controller creation, run starts, big results),
+/// which is bounded and sheds load with 503 + Retry-After.
+enum class Lane { kControl, kCompute };
 
 struct Route {
   std::string method;
   std::string pattern;  ///< "/api/v1/runs/{id}/abort"
   Role role;            ///< least role needed
   Handler handler;
+  Lane lane = Lane::kControl;
 };
 
 class Router {
@@ -59,13 +73,22 @@ class Router {
   Router();
   Response handle(const Request& req, Services& s) const;
   [[nodiscard]] const std::vector<Route>& routes() const noexcept { return routes_; }
+  /// The lane of the route `req` goes to (control for static files and for
+  /// requests no route takes: their 404 / 405 is quick).
+  [[nodiscard]] Lane lane(const Request& req) const;
 
   /// The caller's role; nullopt + `error` filled when the request must be
-  /// refused (401). Without --auth everyone is operator.
-  static std::optional<Role> authenticate(const Request& req, Services& s, Response& error);
+  /// refused (401; 429 while the client address is throttled after failed
+  /// tokens). Without --auth everyone is operator. Tokens come from the
+  /// Authorization header only; `allow_query_token` also takes
+  /// ?access_token= (the WebSocket upgrade: browsers cannot set headers
+  /// there). Defined in daemon/api/token_routes.cpp.
+  static std::optional<Role> authenticate(const Request& req, Services& s, Response& error,
+                                          bool allow_query_token = false);
 
  private:
   Response dispatch(const Request& req, Services& s) const;
+  const Route* find_route(const Request& req, PathParams& params, std::string& allow) const;
   std::vector<Route> routes_;
 };
 

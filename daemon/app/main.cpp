@@ -5,7 +5,9 @@
 // as aborted, the rig loop stops, the database closes.
 //
 //   ambd [--bind ADDR] [--port N] [--db FILE] [--web DIR] [--auth] [--config FILE]
-//        [--campaign-threads N] [--http-threads N] [--io sim|udp --peer-port N [--peer-address A]]
+//        [--allow-host HOST]... [--allow-origin URL]...
+//        [--campaign-threads N] [--http-threads N] [--compute-queue N] [--compute-timeout S]
+//        [--io sim|udp --peer-port N [--peer-address A]]
 //        [--levitate] [--rt-priority P] [--rt-cpu C] [--no-lock-memory] [--watchdog-overruns N]
 //        [--sim-rig JSON] [--unbalance-kgm ME]
 //
@@ -16,8 +18,7 @@
 // live rig plays it, and every rig-time run that gives no "rig" of its own
 // runs on it, so an FRF campaign started from the dashboard has something to
 // find.
-//   ambd token create --role viewer|operator [--db FILE]
-#include <sodium.h>
+//   ambd token create|list|revoke|audit ... (daemon/app/token_cli.hpp)
 #include <unistd.h>
 
 #include <cstdio>
@@ -26,9 +27,12 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "daemon/api/router.hpp"
+#include "daemon/app/token_cli.hpp"
 #include "daemon/net/http_server.hpp"
 #include "rt/core/error.hpp"
 #include "rt/tools/codec/design_commands.hpp"
@@ -44,12 +48,17 @@ constexpr const char* kSafeControllerName = "PID (paper rig, safe)";
 int usage(int code) {
   std::fputs(
       "usage: ambd [--bind ADDR] [--port N] [--db FILE] [--web DIR] [--auth] [--config FILE]\n"
-      "            [--campaign-threads N] [--http-threads N] [--io sim|udp --peer-port N [--peer-address A]]\n"
+      "            [--allow-host HOST]... [--allow-origin URL]...\n"
+      "            [--campaign-threads N] [--http-threads N] [--compute-queue N] [--compute-timeout S]\n"
+      "            [--io sim|udp --peer-port N [--peer-address A]]\n"
       "            [--levitate] [--rt-priority P] [--rt-cpu C] [--no-lock-memory] [--watchdog-overruns N]\n"
       "            [--sim-rig JSON] [--unbalance-kgm ME]\n"
       "       ambd token create --role viewer|operator [--db FILE]\n"
+      "       ambd token list|audit [--db FILE];  ambd token revoke ID [--db FILE]\n"
       "Binds 127.0.0.1:8080 by default; --port 0 picks a free port. The first stdout line is\n"
-      "{\"listening\":\"http://ADDR:PORT\"}. Binding beyond loopback requires --auth.\n",
+      "{\"listening\":\"http://ADDR:PORT\"}. Binding beyond loopback requires --auth.\n"
+      "Browsers: Host must be loopback, the bind address or an --allow-host; a page's Origin must be\n"
+      "the daemon's own or an --allow-origin (docs/API.md).\n",
       code == 0 ? stdout : stderr);
   return code;
 }
@@ -67,42 +76,51 @@ std::string default_web_dir(const char* argv0) {
   return fs::is_directory(near, ec) ? near.string() : std::string();
 }
 
-int token_command(int argc, char** argv) {
-  std::string role, db = "ambd.sqlite";
-  for (int i = 3; i < argc; ++i) {
+/// The command-line flags into `cfg` (flags win over the config file).
+std::optional<int> apply_flags(int argc, char** argv, json& cfg) {
+  for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--role" && i + 1 < argc) role = argv[++i];
-    else if (a == "--db" && i + 1 < argc) db = argv[++i];
-    else return usage(2);
+    auto next = [&](const char* key) -> std::string {
+      if (i + 1 >= argc) throw amb::ConfigError("", std::string(a) + " needs a value");
+      (void)key;
+      return argv[++i];
+    };
+    auto next_int = [&](const char* key) { return std::stoi(next(key)); };
+    if (a == "--help" || a == "-h") return usage(0);
+    if (a == "--version") {
+      std::printf("ambd %s\n", AMB_VERSION);
+      return 0;
+    }
+    if (a == "--config") ++i;
+    else if (a == "--bind") cfg["bind"] = next("bind");
+    else if (a == "--port") cfg["port"] = next_int("port");
+    else if (a == "--db") cfg["db"] = next("db");
+    else if (a == "--web") cfg["web"] = next("web");
+    else if (a == "--auth") cfg["auth"] = true;
+    else if (a == "--campaign-threads") cfg["campaign_threads"] = next_int("campaign_threads");
+    else if (a == "--http-threads") cfg["http_threads"] = next_int("http_threads");
+    else if (a == "--compute-queue") cfg["compute_queue"] = next_int("compute_queue");
+    else if (a == "--compute-timeout") cfg["compute_timeout_s"] = std::stod(next("compute_timeout_s"));
+    else if (a == "--allow-host") cfg["allow_hosts"].push_back(next("allow_hosts"));
+    else if (a == "--allow-origin") cfg["allow_origins"].push_back(next("allow_origins"));
+    else if (a == "--io") cfg["io"] = next("io");
+    else if (a == "--peer-address") cfg["peer_address"] = next("peer_address");
+    else if (a == "--peer-port") cfg["peer_port"] = next_int("peer_port");
+    else if (a == "--levitate") cfg["levitate"] = true;
+    else if (a == "--rt-priority") cfg["rt_priority"] = next_int("rt_priority");
+    else if (a == "--rt-cpu") cfg["rt_cpu"] = next_int("rt_cpu");
+    else if (a == "--no-lock-memory") cfg["lock_memory"] = false;
+    else if (a == "--watchdog-overruns") cfg["watchdog_overruns"] = next_int("watchdog_overruns");
+    else if (a == "--sim-rig") cfg["sim_rig"] = amb::codec::parse_json(next("sim_rig"));
+    else if (a == "--unbalance-kgm") cfg["unbalance_kg_m"] = std::stod(next("unbalance_kg_m"));
+    else throw amb::ConfigError("", "unknown option " + a);
   }
-  if (role != "viewer" && role != "operator") {
-    std::fputs("ambd token create: --role viewer|operator is required\n", stderr);
-    return 2;
-  }
-  if (sodium_init() < 0) return 1;
-  unsigned char raw[32];
-  randombytes_buf(raw, sizeof raw);
-  char hex[2 * sizeof raw + 1];
-  sodium_bin2hex(hex, sizeof hex, raw, sizeof raw);
-  const std::string token = std::string("amb_") + hex;
-  Store store(db);
-  store.insert_token(hash_hex(token), role);
-  std::printf("%s\n", token.c_str());
-  return 0;
+  return std::nullopt;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  if (argc >= 3 && std::string(argv[1]) == "token" && std::string(argv[2]) == "create") {
-    try {
-      return token_command(argc, argv);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "ambd token create: %s\n", e.what());
-      return 1;
-    }
-  }
-  json cfg = json::object();
+/// The config file (--config), then the flags over it. Returns the exit
+/// status when ambd must stop here (--help, --version, a bad option).
+std::optional<int> read_config(int argc, char** argv, json& cfg) {
   std::string config_file;
   for (int i = 1; i < argc; ++i)
     if (std::string(argv[i]) == "--config" && i + 1 < argc) config_file = argv[i + 1];
@@ -115,39 +133,7 @@ int main(int argc, char** argv) {
       cfg = amb::codec::parse_json(ss.str());
       amb::codec::validate_schema("api_config", cfg);
     }
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&](const char* key) -> std::string {
-        if (i + 1 >= argc) throw amb::ConfigError("", std::string(a) + " needs a value");
-        (void)key;
-        return argv[++i];
-      };
-      auto next_int = [&](const char* key) { return std::stoi(next(key)); };
-      if (a == "--help" || a == "-h") return usage(0);
-      if (a == "--version") {
-        std::printf("ambd %s\n", AMB_VERSION);
-        return 0;
-      }
-      if (a == "--config") ++i;
-      else if (a == "--bind") cfg["bind"] = next("bind");
-      else if (a == "--port") cfg["port"] = next_int("port");
-      else if (a == "--db") cfg["db"] = next("db");
-      else if (a == "--web") cfg["web"] = next("web");
-      else if (a == "--auth") cfg["auth"] = true;
-      else if (a == "--campaign-threads") cfg["campaign_threads"] = next_int("campaign_threads");
-      else if (a == "--http-threads") cfg["http_threads"] = next_int("http_threads");
-      else if (a == "--io") cfg["io"] = next("io");
-      else if (a == "--peer-address") cfg["peer_address"] = next("peer_address");
-      else if (a == "--peer-port") cfg["peer_port"] = next_int("peer_port");
-      else if (a == "--levitate") cfg["levitate"] = true;
-      else if (a == "--rt-priority") cfg["rt_priority"] = next_int("rt_priority");
-      else if (a == "--rt-cpu") cfg["rt_cpu"] = next_int("rt_cpu");
-      else if (a == "--no-lock-memory") cfg["lock_memory"] = false;
-      else if (a == "--watchdog-overruns") cfg["watchdog_overruns"] = next_int("watchdog_overruns");
-      else if (a == "--sim-rig") cfg["sim_rig"] = amb::codec::parse_json(next("sim_rig"));
-      else if (a == "--unbalance-kgm") cfg["unbalance_kg_m"] = std::stod(next("unbalance_kg_m"));
-      else throw amb::ConfigError("", "unknown option " + a);
-    }
+    if (auto code = apply_flags(argc, argv, cfg)) return code;
     amb::codec::validate_schema("api_config", cfg);
   } catch (const amb::ConfigError& e) {
     std::fprintf(stderr, "ambd: %s\n", e.what());
@@ -156,6 +142,27 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ambd: bad option value (%s)\n", e.what());
     return usage(2);
   }
+  return std::nullopt;
+}
+
+ServerOptions server_options(const json& cfg, const std::string& bind) {
+  ServerOptions sv;
+  sv.bind = bind;
+  sv.port = static_cast<std::uint16_t>(cfg.value("port", 8080));
+  sv.handler_threads = cfg.value("http_threads", 2);
+  sv.compute_queue = cfg.value("compute_queue", 16);
+  sv.compute_timeout_s = cfg.value("compute_timeout_s", 30.0);
+  sv.allowed_hosts = cfg.value("allow_hosts", std::vector<std::string>{});
+  sv.allowed_origins = cfg.value("allow_origins", std::vector<std::string>{});
+  return sv;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "token") return token_cli(argc, argv);
+  json cfg = json::object();
+  if (auto code = read_config(argc, argv, cfg)) return *code;
 
   const std::string bind = cfg.value("bind", "127.0.0.1");
   const bool auth = cfg.value("auth", false);
@@ -221,10 +228,7 @@ int main(int argc, char** argv) {
     so.web_dir = cfg.contains("web") ? cfg.at("web").get<std::string>() : default_web_dir(argv[0]);
     Services services{*store, runs, rig, hub, so};
     Router router;
-    ServerOptions sv;
-    sv.bind = bind;
-    sv.port = static_cast<std::uint16_t>(cfg.value("port", 8080));
-    sv.handler_threads = cfg.value("http_threads", 4);
+    const ServerOptions sv = server_options(cfg, bind);
     bool all_ended = true;
     {
       HttpServer server(sv, router, services);
@@ -237,13 +241,15 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "ambd: shutting down\n");
       all_ended = runs.shutdown(std::chrono::seconds(3));
       rig.stop();
+      all_ended = all_ended && server.handlers_ended();
     }
     store->db().close();
     if (!all_ended) {
-      // A run function that does not poll its abort flag is still computing;
-      // it was recorded as aborted and the database is closed, so nothing of
-      // it can be written any more: leave without waiting for it.
-      std::fprintf(stderr, "ambd: a run was still computing at exit; it is recorded as aborted\n");
+      // A run function that does not poll its abort flag, or an HTTP handler
+      // (a Campbell sweep), is still computing; runs were recorded as aborted
+      // and the database is closed, so nothing of it can be written any
+      // more: leave without waiting for it.
+      std::fprintf(stderr, "ambd: a run or a request was still computing at exit (runs are recorded as aborted)\n");
       std::fflush(stderr);
       std::_Exit(0);
     }

@@ -1,14 +1,22 @@
 // Beast HTTP + WebSocket server of ambd (the shape of Beast's
 // example/advanced/server and example/websocket/server/chat-multi).
 //
-// HTTP: each connection reads one request at a time (keep-alive), with a
-// body limit (413 beyond it), turns it into the daemon's plain Request and
-// runs the router on a separate handler pool, because some handlers compute
-// (a stability check, a Campbell diagram) and the io threads must keep
-// accepting and streaming meanwhile. The response is posted back to the
-// connection's strand and written there.
+// HTTP: each connection reads one request at a time (keep-alive), with
+// limits on the header (431), the request target (414) and the body (413);
+// a request Beast cannot parse is 400. Every such refusal is a problem+json
+// answer followed by a lingering close (the rest of what the client sends is
+// read and dropped for a moment), so the client reads the answer instead of
+// a TCP reset. A well-formed request is checked against the edge policy
+// (Host 421, Origin 403: daemon/api/edge_policy.hpp), turned into the
+// daemon's plain Request and run by the router on one of two handler lanes
+// (daemon/net/work_lane.hpp): the control lane for rig commands and small
+// reads, the bounded compute lane for everything that computes (503 +
+// Retry-After when it is full or a request waited too long). The io threads
+// never run a handler, so they keep accepting and streaming meanwhile. The
+// response is posted back to the connection's strand and written there.
 //
-// WebSocket /api/v1/stream: authenticated on the upgrade request. Each
+// WebSocket /api/v1/stream: the edge policy and authentication run on the
+// upgrade request, before it is accepted. Each
 // session is a StreamSink of the hub; everything it sends goes through its
 // strand into its bounded WriteQueue (telemetry droppable, events not), and
 // one async_write at a time drains it. Sequence numbers are assigned on the
@@ -21,15 +29,17 @@
 #include <boost/asio/post.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/strand.hpp>
-#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <csignal>
 #include <optional>
+#include <sstream>
 #include <thread>
 #include <vector>
 
+#include "daemon/api/edge_policy.hpp"
+#include "daemon/net/work_lane.hpp"
 #include "daemon/stream/ws_protocol.hpp"
 
 namespace amb::daemon {
@@ -162,17 +172,55 @@ Request to_request(const http::request<http::string_body>& in) {
   return r;
 }
 
+/// What every session shares: the router and services, the two lanes, the
+/// edge policy and the limits.
+struct ServerContext {
+  const ServerOptions& options;
+  const Router& router;
+  Services& services;
+  WorkLane& control;
+  WorkLane& compute;
+  EdgePolicy policy;
+};
+
+/// The answer to a request Beast refused to parse, or nullopt when there is
+/// no one to answer (the peer left, a timeout, a socket error).
+std::optional<Response> parse_refusal(const beast::error_code& ec, const beast::flat_buffer& buffer,
+                                      const ServerOptions& o) {
+  if (ec == http::error::header_limit) {
+    const std::string_view seen(static_cast<const char*>(buffer.data().data()), buffer.size());
+    const auto eol = seen.find('\n');
+    if (eol == std::string_view::npos || eol > o.target_limit)
+      return problem_response(414, "URI too long", "the request line is longer than the target limit of " +
+                                                       std::to_string(o.target_limit) + " bytes");
+    return problem_response(431, "Request header fields too large",
+                            "the request line and headers exceed " + std::to_string(o.header_limit) + " bytes");
+  }
+  if (ec == http::error::partial_message || ec.category() != http::make_error_code(http::error::bad_method).category())
+    return std::nullopt;
+  return problem_response(400, "Bad request", "the request is not HTTP/1.1 this server can parse: " + ec.message());
+}
+
+Response lane_refusal(const WorkLane& lane, const std::string& title, const std::string& detail) {
+  const int retry = lane.retry_after_s();
+  Response r = problem_response(503, title, detail, "",
+                                {{"lane", lane.options().name}, {"retry_after_s", retry},
+                                 {"queued", lane.stats().queued}});
+  r.headers.emplace_back("Retry-After", std::to_string(retry));
+  return r;
+}
+
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& socket, const Router& router, Services& s, net::thread_pool& pool)
-      : stream_(std::move(socket)), router_(router), services_(s), pool_(pool) {}
+  HttpSession(tcp::socket&& socket, ServerContext& ctx) : stream_(std::move(socket)), ctx_(ctx) {}
 
   void run() { net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::do_read, shared_from_this())); }
 
  private:
   void do_read() {
     parser_.emplace();
-    parser_->body_limit(services_.options.body_limit);
+    parser_->body_limit(ctx_.services.options.body_limit);
+    parser_->header_limit(static_cast<std::uint32_t>(ctx_.options.header_limit));
     stream_.expires_after(std::chrono::seconds(60));
     http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
   }
@@ -182,44 +230,72 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
       return;
     }
-    if (ec == http::error::body_limit) {
-      send(problem_response(413, "Payload too large",
-                            "the body limit is " + std::to_string(services_.options.body_limit) + " bytes"),
-           false, 11);
+    if (ec) {
+      if (ec == http::error::body_limit)
+        return send(problem_response(413, "Payload too large",
+                                     "the body limit is " + std::to_string(ctx_.services.options.body_limit) + " bytes"),
+                    false, 11);
+      if (auto refusal = parse_refusal(ec, buffer_, ctx_.options)) send(*refusal, false, 11);
       return;
     }
-    if (ec) return;
     http::request<http::string_body> req = parser_->release();
+    if (req.target().size() > ctx_.options.target_limit)
+      return send(problem_response(414, "URI too long", "the request target is longer than the limit of " +
+                                                            std::to_string(ctx_.options.target_limit) + " bytes"),
+                  false, req.version());
     Request r = to_request(req);
-    if (websocket::is_upgrade(req)) {
-      if (r.path != "/api/v1/stream") {
-        send(problem_response(404, "Not found", "the WebSocket endpoint is /api/v1/stream"), false, req.version());
-        return;
-      }
-      Response err;
-      if (!Router::authenticate(r, services_, err)) {
-        send(err, false, req.version());
-        return;
-      }
-      stream_.expires_never();
-      std::make_shared<WsSession>(stream_.release_socket(), services_)->run(std::move(req));
-      return;
-    }
-    const bool keep_alive = req.keep_alive();
-    const unsigned version = req.version();
-    const bool head = req.method() == http::verb::head;
-    net::post(pool_, [self = shared_from_this(), r = std::move(r), keep_alive, version, head]() mutable {
-      Response resp = self->router_.handle(r, self->services_);
+    beast::error_code peer_ec;
+    const auto peer = stream_.socket().remote_endpoint(peer_ec);
+    if (!peer_ec) r.remote_address = peer.address().to_string();
+    if (auto refusal = refuse_cross_site(r, ctx_.policy)) return send(*refusal, false, req.version());
+    if (websocket::is_upgrade(req)) return upgrade(std::move(req), r);
+    dispatch_to_lane(std::move(r), req.keep_alive(), req.version(), req.method() == http::verb::head);
+  }
+
+  void upgrade(http::request<http::string_body> req, const Request& r) {
+    if (r.path != "/api/v1/stream")
+      return send(problem_response(404, "Not found", "the WebSocket endpoint is /api/v1/stream"), false, req.version());
+    Response err;
+    if (!Router::authenticate(r, ctx_.services, err, true)) return send(err, false, req.version());
+    stream_.expires_never();
+    std::make_shared<WsSession>(stream_.release_socket(), ctx_.services)->run(std::move(req));
+  }
+
+  void dispatch_to_lane(Request r, bool keep_alive, unsigned version, bool head) {
+    WorkLane& lane = ctx_.router.lane(r) == Lane::kCompute ? ctx_.compute : ctx_.control;
+    auto self = shared_from_this();
+    auto run = [self, r = std::move(r), keep_alive, version, head] {
+      Response resp = self->ctx_.router.handle(r, self->ctx_.services);
       if (head) resp.body.clear();
-      net::post(self->stream_.get_executor(), [self, resp = std::move(resp), keep_alive, version]() mutable {
-        self->send(resp, keep_alive, version);
-      });
+      self->post_send(std::move(resp), keep_alive, version);
+    };
+    auto expired = [self, &lane, keep_alive, version] {
+      std::ostringstream detail;
+      detail << "the request waited longer than " << lane.options().max_wait.count() / 1000.0 << " s for the "
+             << lane.options().name << " lane and was not computed";
+      self->post_send(lane_refusal(lane, "Request timed out in the queue", detail.str()), keep_alive, version);
+    };
+    switch (lane.submit(std::move(run), std::move(expired))) {
+      case WorkLane::Admission::kQueued: return;
+      case WorkLane::Admission::kFull:
+        return send(lane_refusal(lane, "Server busy",
+                                 std::to_string(lane.options().max_queued) + " requests already wait for the " +
+                                     lane.options().name + " lane; rig commands are not affected"),
+                    keep_alive, version);
+      case WorkLane::Admission::kStopped:
+        return send(problem_response(503, "Shutting down", "the daemon is stopping"), false, version);
+    }
+  }
+
+  void post_send(Response resp, bool keep_alive, unsigned version) {
+    net::post(stream_.get_executor(), [self = shared_from_this(), resp = std::move(resp), keep_alive, version] {
+      self->send(resp, keep_alive, version);
     });
   }
 
   void send(const Response& resp, bool keep_alive, unsigned version) {
     auto msg = std::make_shared<http::response<http::string_body>>(static_cast<http::status>(resp.status), version);
-    msg->set(http::field::server, "ambd/" + services_.options.version);
+    msg->set(http::field::server, "ambd/" + ctx_.services.options.version);
     msg->set(http::field::content_type, resp.content_type);
     msg->set(http::field::cache_control, "no-store");
     for (const auto& [k, v] : resp.headers) msg->set(k, v);
@@ -228,34 +304,73 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     msg->prepare_payload();
     http::async_write(stream_, *msg, [self = shared_from_this(), msg, keep_alive](beast::error_code ec, std::size_t) {
       if (ec) return;
-      if (!keep_alive) {
-        self->stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
-        return;
-      }
+      if (!keep_alive) return self->linger();
       self->do_read();
     });
   }
 
+  // After the last answer: no more writes, then read and drop what the
+  // client still sends (the rest of a refused header or body) until it
+  // closes, for 2 s or 1 MiB at most. Closing with unread bytes would make
+  // the kernel answer them with a reset that can overtake the response.
+  void linger() {
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    if (ec) return;
+    buffer_.consume(buffer_.size());
+    stream_.expires_after(std::chrono::seconds(2));
+    drain();
+  }
+
+  void drain() {
+    stream_.async_read_some(buffer_.prepare(16 * 1024), [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+      self->drained_ += n;
+      if (ec || self->drained_ > (1u << 20)) return;
+      self->buffer_.consume(self->buffer_.size());
+      self->drain();
+    });
+  }
+
   beast::tcp_stream stream_;
-  const Router& router_;
-  Services& services_;
-  net::thread_pool& pool_;
+  ServerContext& ctx_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
+  std::size_t drained_ = 0;
 };
+
+WorkLaneOptions lane_options(const char* name, int threads, std::size_t queue, double timeout_s, int nice) {
+  WorkLaneOptions o;
+  o.name = name;
+  o.threads = std::max(1, threads);
+  o.max_queued = queue;
+  o.max_wait = std::chrono::milliseconds(static_cast<std::int64_t>(timeout_s * 1000.0));
+  o.nice = nice;
+  return o;
+}
+
+EdgePolicy edge_policy(const ServerOptions& o) {
+  EdgePolicy p;
+  p.allowed_hosts = o.allowed_hosts;
+  p.allowed_origins = o.allowed_origins;
+  if (o.bind != "0.0.0.0" && o.bind != "::") p.allowed_hosts.push_back(o.bind);  // an address is no DNS name
+  return p;
+}
 
 }  // namespace
 
 struct HttpServer::Impl {
   Impl(const ServerOptions& o, const Router& r, Services& s)
-      : options(o), router(r), services(s), ioc(std::max(1, o.io_threads)),
-        pool(static_cast<std::size_t>(std::max(1, o.handler_threads))), acceptor(net::make_strand(ioc)),
+      : options(o), ioc(std::max(1, o.io_threads)),
+        control(lane_options("control", o.control_threads, 0, 0, o.control_nice)),
+        compute(lane_options("compute", o.handler_threads, o.compute_queue, o.compute_timeout_s, o.compute_nice)),
+        context{options, r, s, control, compute, edge_policy(o)}, acceptor(net::make_strand(ioc)),
         signals(ioc, SIGINT, SIGTERM) {
     const tcp::endpoint ep(net::ip::make_address(o.bind), o.port);
     acceptor.open(ep.protocol());
     acceptor.set_option(net::socket_base::reuse_address(true));
     acceptor.bind(ep);
     acceptor.listen(net::socket_base::max_listen_connections);
+    context.policy.port = acceptor.local_endpoint().port();
   }
 
   void do_accept() {
@@ -263,30 +378,37 @@ struct HttpServer::Impl {
       if (ec) {
         if (ec == net::error::operation_aborted) return;
       } else {
-        std::make_shared<HttpSession>(std::move(socket), router, services, pool)->run();
+        std::make_shared<HttpSession>(std::move(socket), context)->run();
       }
       do_accept();
     });
   }
 
   ServerOptions options;
-  const Router& router;
-  Services& services;
   net::io_context ioc;
-  net::thread_pool pool;
+  WorkLane control, compute;  // after ioc: stopped and joined before it goes
+  ServerContext context;
   tcp::acceptor acceptor;
   net::signal_set signals;
+  bool handlers_ended = true;
 };
 
 HttpServer::HttpServer(const ServerOptions& options, const Router& router, Services& services)
     : impl_(std::make_unique<Impl>(options, router, services)) {}
 
 HttpServer::~HttpServer() {
+  if (!impl_->handlers_ended) {
+    // A detached lane thread still computes with this state: leave it be
+    // (the process is about to _Exit).
+    (void)impl_.release();
+    return;
+  }
   stop();
-  impl_->pool.join();
 }
 
 std::uint16_t HttpServer::port() const { return impl_->acceptor.local_endpoint().port(); }
+
+bool HttpServer::handlers_ended() const { return impl_->handlers_ended; }
 
 void HttpServer::stop() {
   net::post(impl_->ioc, [this] {
@@ -305,11 +427,16 @@ void HttpServer::run() {
   });
   impl_->do_accept();
   std::vector<std::thread> threads;
-  for (int i = 1; i < std::max(1, impl_->options.io_threads); ++i) threads.emplace_back([this] { impl_->ioc.run(); });
+  for (int i = 1; i < std::max(1, impl_->options.io_threads); ++i)
+    threads.emplace_back([this] {
+      (void)adjust_thread_nice(impl_->options.control_nice);  // the control lane says when it is not permitted
+      impl_->ioc.run();
+    });
   impl_->ioc.run();
   for (auto& t : threads) t.join();
-  impl_->pool.stop();
-  impl_->pool.join();
+  const bool control_ended = impl_->control.stop(std::chrono::seconds(3));
+  const bool compute_ended = impl_->compute.stop(std::chrono::seconds(3));
+  impl_->handlers_ended = control_ended && compute_ended;
 }
 
 }  // namespace amb::daemon

@@ -240,14 +240,64 @@ std::vector<Store::SampleChunk> Store::sample_chunks(std::int64_t run_id) {
   return out;
 }
 
-void Store::insert_token(const std::string& token_hash, const std::string& role) {
-  db_.exec("INSERT INTO tokens(hash, role, created_at) VALUES (?,?,?)", {token_hash, role, utc_now()});
+std::int64_t Store::insert_token(const std::string& token_hash, const std::string& role) {
+  return db_.exec("INSERT INTO tokens(hash, role, created_at) VALUES (?,?,?)", {token_hash, role, utc_now()});
 }
 
 std::optional<std::string> Store::token_role(const std::string& token_hash) {
-  auto rows = db_.query("SELECT role FROM tokens WHERE hash = ?", {token_hash});
+  auto t = token(token_hash);
+  if (!t || t->revoked) return std::nullopt;
+  return t->role;
+}
+
+std::optional<Store::TokenRecord> Store::token(const std::string& token_hash) {
+  auto rows = db_.query("SELECT id, role, revoked_at FROM tokens WHERE hash = ?", {token_hash});
   if (rows.empty()) return std::nullopt;
-  return rows.front().values.at("role").get<std::string>();
+  const auto& v = rows.front().values;
+  return TokenRecord{v.at("id").get<std::int64_t>(), v.at("role").get<std::string>(), !v.at("revoked_at").is_null()};
+}
+
+void Store::touch_token(std::int64_t id) {
+  db_.exec("UPDATE tokens SET last_used_at = ? WHERE id = ?", {utc_now(), id});
+}
+
+namespace {
+json token_json(const Row& r) {
+  const auto& v = r.values;
+  return {{"id", v.at("id")},           {"role", v.at("role")},         {"created_at", v.at("created_at")},
+          {"last_used_at", v.at("last_used_at")}, {"revoked_at", v.at("revoked_at")},
+          {"revoked", !v.at("revoked_at").is_null()}};
+}
+constexpr const char* kTokenCols = "id, role, created_at, last_used_at, revoked_at";
+}  // namespace
+
+std::optional<json> Store::token_info(std::int64_t id) {
+  auto rows = db_.query(std::string("SELECT ") + kTokenCols + " FROM tokens WHERE id = ?", {id});
+  if (rows.empty()) return std::nullopt;
+  return token_json(rows.front());
+}
+
+Page Store::tokens(std::optional<std::int64_t> cursor, int limit) {
+  auto rows = db_.query(std::string("SELECT ") + kTokenCols + " FROM tokens WHERE id < ? ORDER BY id DESC LIMIT ?",
+                        {cursor.value_or(INT64_MAX), std::int64_t{limit} + 1});
+  return page_of(std::move(rows), limit, token_json);
+}
+
+std::optional<json> Store::revoke_token(std::int64_t id) {
+  db_.exec("UPDATE tokens SET revoked_at = ? WHERE id = ? AND revoked_at IS NULL", {utc_now(), id});
+  return token_info(id);
+}
+
+void Store::insert_token_audit(const TokenAudit& a) {
+  db_.exec("INSERT INTO token_audit(t, outcome, remote, token_id, fingerprint, method, path, detail) "
+           "VALUES (?,?,?,?,?,?,?,?)",
+           {utc_now(), a.outcome, a.remote, opt(a.token_id), a.fingerprint, a.method, a.path, a.detail});
+}
+
+Page Store::token_audit(std::optional<std::int64_t> cursor, int limit) {
+  auto rows = db_.query("SELECT * FROM token_audit WHERE id < ? ORDER BY id DESC LIMIT ?",
+                        {cursor.value_or(INT64_MAX), std::int64_t{limit} + 1});
+  return page_of(std::move(rows), limit, [](const Row& r) { return r.values; });
 }
 
 std::optional<Store::StoredResponse> Store::idempotent(const std::string& key) {

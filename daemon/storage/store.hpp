@@ -80,9 +80,30 @@ class Store {
   };
   std::vector<SampleChunk> sample_chunks(std::int64_t run_id);
 
-  // tokens
-  void insert_token(const std::string& token_hash, const std::string& role);
+  // tokens (only their hashes are stored)
+  std::int64_t insert_token(const std::string& token_hash, const std::string& role);
+  /// The role of a token that is neither unknown nor revoked.
   std::optional<std::string> token_role(const std::string& token_hash);
+  struct TokenRecord {
+    std::int64_t id = 0;
+    std::string role;
+    bool revoked = false;
+  };
+  std::optional<TokenRecord> token(const std::string& token_hash);
+  void touch_token(std::int64_t id);  ///< last_used_at = now
+  /// {id, role, created_at, last_used_at, revoked_at, revoked}: never the hash.
+  std::optional<nlohmann::json> token_info(std::int64_t id);
+  Page tokens(std::optional<std::int64_t> cursor, int limit);
+  /// Sets revoked_at once (a second revoke keeps the first time); nullopt: no such token.
+  std::optional<nlohmann::json> revoke_token(std::int64_t id);
+  struct TokenAudit {
+    std::string outcome;  ///< unknown_token | revoked_token | throttled | created | revoked
+    std::string remote;   ///< client address, or "cli"
+    std::optional<std::int64_t> token_id;
+    std::string fingerprint, method, path, detail;
+  };
+  void insert_token_audit(const TokenAudit& a);
+  Page token_audit(std::optional<std::int64_t> cursor, int limit);
 
   // idempotency
   struct StoredResponse {

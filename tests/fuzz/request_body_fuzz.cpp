@@ -1,7 +1,8 @@
 // libFuzzer target: the pure request path of ambd up to the handlers. The
 // first input byte picks a route's body schema, the rest is the body (and,
-// split at the first newline, a request target for the query parser):
-// target parsing, JSON parsing, schema validation (valijson, the embedded
+// split at the first newline, a request target for the query parser, and
+// Host / Origin / Content-Type values for the edge policy): target parsing,
+// Host and Origin parsing, JSON parsing, schema validation (valijson, the embedded
 // schemas), the rig speed limit walk, and the CSV flattener on whatever
 // parsed. Any exception other than amb::ConfigError is a finding, as are
 // ASan reports.
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "daemon/api/csv.hpp"
+#include "daemon/api/edge_policy.hpp"
 #include "daemon/api/http_types.hpp"
 #include "daemon/api/limits.hpp"
 #include "rt/core/error.hpp"
@@ -28,6 +30,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::string path;
     std::map<std::string, std::string> query;
     amb::daemon::split_target(text.substr(0, nl), path, query);
+    // The same line as the headers a browser controls: Host, Origin, Content-Type.
+    amb::daemon::Request r;
+    r.headers["host"] = text.substr(0, nl);
+    const auto sp = r.headers["host"].find(' ');
+    if (sp != std::string::npos) r.headers["origin"] = r.headers["host"].substr(sp + 1);
+    amb::daemon::EdgePolicy policy;
+    policy.port = 8080;
+    policy.allowed_hosts = {"rig.lab.example"};
+    policy.allowed_origins = {"https://dash.lab.example"};
+    (void)amb::daemon::refuse_cross_site(r, policy);
+    (void)amb::daemon::is_json_media_type(text.substr(0, nl));
   }
   try {
     const nlohmann::json body =

@@ -43,6 +43,7 @@ class Daemon:
         data = None
         if body is not None:
             data = body if isinstance(body, (bytes, str)) else json.dumps(body)
+        if body is not None or method == "POST":  # ambd: every POST says JSON, also without a body (415)
             h.setdefault("Content-Type", "application/json")
         if token:
             h["Authorization"] = "Bearer " + token

@@ -3,13 +3,17 @@
 database, --auth with tokens made by `ambd token create`), driven over real
 HTTP and WebSocket connections.
 
-Covers: runs started and watched over the WebSocket (rig, design-lqg, and frf /
+Covers: HTTP limits (414 / 431 / 400 as problem+json before the close, over
+raw sockets), the browser guards (Host 421, Origin 403 on HTTP and on the
+WebSocket upgrade, 415 for a POST that is not JSON), tokens (list, revoke,
+throttle, log, audit), runs started and watched over the WebSocket (rig, design-lqg, and frf /
 runup when the registry has them), results and points, activation of a
 designed LQG (200) and refusal of an unstable PID (409 with poles), abort, the
 roles (401 / 403 / operator), every OpenAPI path answering, SIGTERM recording
 a running run as aborted.
 """
 import argparse
+import http.client
 import json
 import os
 import shutil
@@ -154,12 +158,18 @@ class Rest(unittest.TestCase):
         run = start_run({"kind": "record", "params": {"seconds": 0.3, "rate_hz": 50}})
         self.assertEqual(wait_run(run)["state"], "completed")
         controller = op("GET", "/api/v1/controllers?limit=500")[2]["items"][-1]["id"]  # the safe PID
+        # a token of its own for tokens/{id} (revoking OP or VIEW would lock the other tests out)
+        subprocess.run([ARGS.ambd, "token", "create", "--role", "viewer", "--db", os.path.join(TMP, "ambd.sqlite")],
+                       check=True, capture_output=True)
+        token = op("GET", "/api/v1/tokens")[2]["items"][0]["id"]
+        self.assertNotIn(token, (1, 2))
         checked = 0
         for path, ops in doc["paths"].items():
             for method in ops:
                 p = path
                 if "{id}" in p:
                     i = model if p.startswith("/api/v1/models") else run if p.startswith("/api/v1/runs") else controller
+                    i = token if p.startswith("/api/v1/tokens") else i
                     p = p.replace("{id}", str(i))
                 st, _, r = op(method.upper(), p, {} if method == "post" else None)
                 self.assertNotIn(st, (404, 405), "%s %s -> %s %s" % (method, p, st, r))
@@ -268,6 +278,171 @@ class RunsOverWebSocket(unittest.TestCase):
         self.assertEqual(r["state"], "completed", r)
         st, _, pts = op("GET", "/api/v1/runs/%d/points?limit=5" % run)
         self.assertGreater(len(pts["items"]), 0)
+
+
+def raw_exchange(data, timeout=15):
+    """Sends raw bytes, reads until the server closes: (status, headers, body). A TCP reset
+    instead of an answer raises (ConnectionResetError), which fails the test."""
+    sock = socket.create_connection((D.host, D.port), timeout=timeout)
+    try:
+        sock.sendall(data)
+        out = b""
+        while True:
+            chunk = sock.recv(65536)
+            if not chunk:
+                break
+            out += chunk
+    finally:
+        sock.close()
+    head, _, body = out.partition(b"\r\n\r\n")
+    lines = head.decode(errors="replace").split("\r\n")
+    headers = {k.strip().lower(): v.strip() for k, v in (l.split(":", 1) for l in lines[1:] if ":" in l)}
+    return int(lines[0].split(" ")[1]), headers, body
+
+
+class HttpLimits(unittest.TestCase):
+    """Oversized and garbage requests get a problem+json answer before the close, not a reset."""
+
+    def check_problem(self, status, headers, body, want):
+        self.assertEqual(status, want, body[:300])
+        self.assertIn("application/problem+json", headers.get("content-type", ""))
+        self.assertEqual(json.loads(body)["status"], want)
+        self.assertEqual(headers.get("connection", "").lower(), "close")
+
+    def host(self):
+        return "Host: 127.0.0.1:%d\r\n" % D.port
+
+    def test_9kb_url_is_414(self):
+        t0 = time.monotonic()
+        st, h, b = raw_exchange(("GET /api/v1/health?pad=%s HTTP/1.1\r\n%s\r\n" % ("a" * 9000, self.host())).encode())
+        print("9 kB URL: %d in %.1f ms" % (st, 1000 * (time.monotonic() - t0)))
+        self.check_problem(st, h, b, 414)
+
+    def test_20kb_url_is_414(self):
+        st, h, b = raw_exchange(("GET /api/v1/health?pad=%s HTTP/1.1\r\n%s\r\n" % ("a" * 20000, self.host())).encode())
+        self.check_problem(st, h, b, 414)
+
+    def test_20kb_headers_are_431(self):
+        big = "".join("X-Pad-%d: %s\r\n" % (i, "b" * 1000) for i in range(20))
+        st, h, b = raw_exchange(("GET /api/v1/health HTTP/1.1\r\n%s%s\r\n" % (self.host(), big)).encode())
+        self.check_problem(st, h, b, 431)
+
+    def test_garbage_request_lines_are_400(self):
+        for garbage in (b"HELLO WORLD\r\n\r\n", b"GET /api/v1/health HTTP/9.x\r\n\r\n",
+                        b"GET /api/v1/health HTTP/1.1\r\nno colon here\r\n\r\n", b"\x16\x03\x01\x02\x00\x01\x00\r\n\r\n"):
+            st, h, b = raw_exchange(garbage)
+            self.check_problem(st, h, b, 400)
+
+    def test_the_daemon_still_serves_after_all_that(self):
+        self.assertEqual(D.http("GET", "/api/v1/health")[0], 200)
+
+
+class BrowserGuards(unittest.TestCase):
+    """Host and Origin on HTTP and on the WebSocket upgrade; JSON on every POST."""
+
+    def test_host_evil_example_is_421(self):
+        st, h, r = D.http("GET", "/api/v1/rig", token=VIEW, headers={"Host": "evil.example"})
+        self.assertEqual(st, 421, r)
+        self.assertIn("problem+json", h["Content-Type"])
+        self.assertEqual(r["host"], "evil.example")
+        st, _, r = op("POST", "/api/v1/rig/commands", {"command": "levitate"}, headers={"Host": "evil.example:%d" % D.port})
+        self.assertIn(st, (421, 403), r)
+        self.assertFalse(op("GET", "/api/v1/rig")[2]["levitate_command"])
+        for host in ("127.0.0.1:%d" % D.port, "localhost:%d" % D.port, "localhost"):
+            self.assertEqual(D.http("GET", "/api/v1/health", headers={"Host": host})[0], 200, host)
+
+    def test_foreign_origin_is_403_and_no_cors_headers(self):
+        st, h, r = op("POST", "/api/v1/rig/commands", {"command": "levitate"}, headers={"Origin": "http://localhost:1"})
+        self.assertEqual(st, 403, r)
+        self.assertEqual(r["origin"], "http://localhost:1")
+        self.assertFalse(op("GET", "/api/v1/rig")[2]["levitate_command"])
+        st, h, _ = op("GET", "/api/v1/rig", headers={"Origin": "http://127.0.0.1:%d" % D.port})
+        self.assertEqual(st, 200)
+        self.assertFalse([k for k in h if k.lower().startswith("access-control-")], h)
+
+    def test_websocket_upgrade_checks_origin_and_host_before_accepting(self):
+        ws = WebSocket(D.host, D.port, "/api/v1/stream?access_token=" + VIEW, headers={"Origin": "http://localhost:1"})
+        self.assertEqual(ws.status, 403, ws.head)
+        ws.close()
+        ws = WebSocket(D.host, D.port, "/api/v1/stream?access_token=" + VIEW,
+                       headers={"Origin": "http://127.0.0.1:%d" % D.port})
+        self.assertEqual(ws.status, 101, ws.head)
+        ws.close()
+        key = "dGhlIHNhbXBsZSBub25jZQ=="
+        st, _, _ = raw_exchange(("GET /api/v1/stream?access_token=%s HTTP/1.1\r\nHost: evil.example\r\n"
+                                 "Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: %s\r\n"
+                                 "Sec-WebSocket-Version: 13\r\n\r\n" % (VIEW, key)).encode())
+        self.assertEqual(st, 421)
+
+    def test_post_without_json_content_type_is_415(self):
+        c = http.client.HTTPConnection(D.host, D.port, timeout=30)
+        c.request("POST", "/api/v1/runs/1/abort", headers={"Authorization": "Bearer " + OP})  # no body, no type
+        r = c.getresponse()
+        self.assertEqual(r.status, 415, r.read())
+        c.close()
+        st, _, p = op("POST", "/api/v1/rig/commands", '{"command":"levitate"}', headers={"Content-Type": "text/plain"})
+        self.assertEqual(st, 415, p)
+        self.assertFalse(op("GET", "/api/v1/rig")[2]["levitate_command"])
+
+
+class Tokens(unittest.TestCase):
+    """Listing and revoking tokens (CLI and REST), the throttle over HTTP, the log and the audit.
+    Its own daemon: the throttle locks 127.0.0.1 out for a minute."""
+
+    def test_list_revoke_throttle_log_audit(self):
+        db = os.path.join(TMP, "tokens.sqlite")
+        tok = lambda *a: subprocess.run([ARGS.ambd, "token", *a, "--db", db], text=True, capture_output=True, check=True)
+        op_token = tok("create", "--role", "operator").stdout.strip()
+        viewer = tok("create", "--role", "viewer").stdout.strip()
+        spare = tok("create", "--role", "viewer").stdout.strip()
+        d = Daemon(ARGS.ambd, db, ["--auth"])
+        try:
+            self.assertEqual(d.http("GET", "/api/v1/rig", token=viewer)[0], 200)
+            listed = tok("list").stdout
+            print(listed)
+            self.assertNotIn("amb_", listed)
+            rows = [l.split() for l in listed.splitlines()[1:]]
+            self.assertEqual([r[1] for r in rows], ["viewer", "viewer", "operator"])
+            self.assertNotEqual(rows[1][3], "-")  # the viewer token was just used
+            self.assertEqual(rows[0][3], "-")
+            st, _, page = d.http("GET", "/api/v1/tokens", token=op_token)
+            self.assertEqual(st, 200)
+            self.assertNotIn("amb_", json.dumps(page))
+            spare_id, viewer_id = page["items"][0]["id"], page["items"][1]["id"]
+            # revoke over the CLI and over REST
+            self.assertIn("revoked", tok("revoke", str(viewer_id)).stdout)
+            st, _, r = d.http("POST", "/api/v1/tokens/%d/revoke" % spare_id, token=op_token)
+            self.assertEqual((st, r["revoked"]), (200, True))
+            self.assertEqual(d.http("GET", "/api/v1/rig", token=viewer)[0], 401)  # failure 1
+            self.assertEqual(d.http("GET", "/api/v1/rig", token=spare)[0], 401)   # failure 2
+            self.assertEqual(d.http("GET", "/api/v1/rig", token=op_token)[0], 200)
+            # guesses: throttled after 10 failures, refused at once (not slowed down)
+            codes = [d.http("GET", "/api/v1/rig", token="amb_guess%d" % i)[0] for i in range(8)]
+            self.assertEqual(codes, [401] * 8)
+            t0 = time.monotonic()
+            st, h, p = d.http("GET", "/api/v1/rig", token="amb_guess_more")
+            print("throttled answer after %.1f ms: %d Retry-After %s" % (1000 * (time.monotonic() - t0), st, h.get("Retry-After")))
+            self.assertEqual(st, 429, p)
+            self.assertGreaterEqual(int(h["Retry-After"]), 1)
+            self.assertEqual(d.http("GET", "/api/v1/rig", token=op_token)[0], 429)  # the right one too, from here
+            self.assertEqual(d.http("GET", "/api/v1/health")[0], 200)              # no token: not throttled
+            audit = [json.loads(l) for l in tok("audit", "--limit", "100").stdout.splitlines()]
+            outcomes = [a["outcome"] for a in audit]
+            print("audit outcomes:", outcomes)
+            self.assertEqual(outcomes.count("unknown_token"), 8)
+            self.assertEqual(outcomes.count("revoked_token"), 2)
+            self.assertEqual(outcomes.count("throttled"), 1)
+            self.assertEqual(outcomes.count("revoked"), 2)
+            self.assertEqual(outcomes.count("created"), 3)
+            self.assertNotIn("amb_guess", json.dumps(audit))
+        finally:
+            d.proc.terminate()
+            d.proc.wait(timeout=20)
+            log = d.proc.stderr.read()
+            d.stop()
+        self.assertIn("token refused (unknown_token) from 127.0.0.1: GET /api/v1/rig", log)
+        self.assertIn("token refused (revoked_token id %d)" % viewer_id, log)
+        self.assertIn("throttling tokens from 127.0.0.1", log)
 
 
 class Shutdown(unittest.TestCase):

@@ -70,10 +70,10 @@ export async function api(path, { method = 'GET', body, quiet = false, headers =
   const token = getToken();
   if (token) h.Authorization = `Bearer ${token}`;
   let payload;
-  if (body !== undefined) {
-    h['Content-Type'] = 'application/json';
-    payload = JSON.stringify(body);
-  }
+  // ambd refuses (415) any POST that does not say JSON, also one without a body: that is what keeps
+  // other pages' no-cors requests out (docs/API.md, "Browsers").
+  if (method !== 'GET' && method !== 'HEAD') h['Content-Type'] = 'application/json';
+  if (body !== undefined) payload = JSON.stringify(body);
   let res;
   try {
     res = await fetch(path, { method, headers: h, body: payload, cache: 'no-store' });

@@ -143,7 +143,7 @@ export function recordPerf(fields) {
 export async function rest(daemon, method, route, { body, token } = {}) {
   const headers = { Accept: 'application/json' };
   if (token) headers.Authorization = `Bearer ${token}`;
-  if (body !== undefined) headers['Content-Type'] = 'application/json';
+  if (body !== undefined || method === 'POST') headers['Content-Type'] = 'application/json';  // ambd: 415 otherwise
   const res = await fetch(`${daemon.url}${route}`, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
   const text = await res.text();
   let data = null;

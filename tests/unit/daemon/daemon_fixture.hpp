@@ -61,7 +61,9 @@ struct DaemonFixture {
     split_target(target, r.path, r.query);
     r.headers = std::move(headers);
     r.body = body;
-    if (!body.empty() && !r.headers.count("content-type")) r.headers["content-type"] = "application/json";
+    // Every POST says application/json, also without a body (as every client in the repo does).
+    if ((method == "POST" || !body.empty()) && !r.headers.count("content-type"))
+      r.headers["content-type"] = "application/json";
     return router.handle(r, *services);
   }
   nlohmann::json call_json(const std::string& method, const std::string& target, const std::string& body = "",

@@ -113,7 +113,9 @@ TEST(Router, AuthRolesGive401And403) {
   EXPECT_EQ(f.status, 403);
   EXPECT_EQ(f.content_type, "application/problem+json");
   EXPECT_EQ(d.call("POST", "/api/v1/rig/commands", cmd, {{"authorization", "Bearer op-token"}}).status, 200);
-  EXPECT_EQ(d.call("GET", "/api/v1/rig?access_token=view-token").status, 200);
+  // Issue 12: tokens only in the Authorization header, except on the WebSocket
+  // upgrade (was 200: a token in a URL ends up in logs and histories).
+  EXPECT_EQ(d.call("GET", "/api/v1/rig?access_token=view-token").status, 401);
 }
 
 TEST(Router, IdempotencyKeyReplaysTheFirstResponseAndRefusesAnotherBody) {
@@ -280,6 +282,7 @@ TEST(Router, OpenApiDocumentAndRouteTableAgree) {
   // A record run: it has a result, points and samples, so every runs/{id} route has something to answer.
   auto run = d.call_json("POST", "/api/v1/runs", R"({"kind":"record","params":{"seconds":0.3,"rate_hz":100}})");
   EXPECT_EQ(d.wait_run(run.at("id").get<std::int64_t>()).at("state"), "completed");
+  const auto token = d.store.insert_token(hash_hex("a token to list and revoke"), "viewer");
   for (const auto& [method, path] : documented) {
     std::string p = path;
     const auto pos = p.find("{id}");
@@ -287,6 +290,7 @@ TEST(Router, OpenApiDocumentAndRouteTableAgree) {
       std::string id = std::to_string(d.safe_id);
       if (p.rfind("/api/v1/models", 0) == 0) id = std::to_string(model.at("id").get<int>());
       if (p.rfind("/api/v1/runs", 0) == 0) id = std::to_string(run.at("id").get<int>());
+      if (p.rfind("/api/v1/tokens", 0) == 0) id = std::to_string(token);
       p.replace(pos, 4, id);
     }
     const auto resp = d.call(method, p, method == "POST" ? "{}" : "");
