@@ -64,10 +64,10 @@ paths = {
         "post": op("create a model from a preset or a rotor description", {**ok("the model", ref("Model"), "201"), **errors(400, 401, 403, 413, 415, 422)},
                    request=body(ref("ModelCreate")), idempotent=True, tag="models")},
     "/api/v1/models/{id}": {"get": op("one model with its rotor", {**ok("model", ref("Model")), **errors(401, 404)}, params=[ID], tag="models")},
-    "/api/v1/models/{id}/modes": {"get": op("natural frequencies and modes (amb modes)", {**ok("modes", {"type": "object"}), **errors(400, 401, 404, 422)},
-        params=[ID, q("speed_rpm", {"type": "number", "minimum": 0}, "shaft speed"), q("count", {"type": "integer", "minimum": 1}, "number of modes")], tag="models")},
-    "/api/v1/models/{id}/campbell": {"get": op("closed-loop Campbell diagram with the PID (amb campbell-cl, paper Fig. 9)", {**ok("campbell", {"type": "object"}), **errors(400, 401, 404, 422)},
-        params=[ID, q("max_rpm", {"type": "number", "default": 12000}, "top speed"), q("points", {"type": "integer", "default": 61}, "speed points")], tag="models")},
+    "/api/v1/models/{id}/modes": {"get": op("natural frequencies and modes (amb modes); compute lane", {**ok("modes", {"type": "object"}), **errors(400, 401, 404, 422, 503)},
+        params=[ID, q("speed_rpm", {"type": "number", "minimum": 0, "maximum": 30000}, "shaft speed"), q("count", {"type": "integer", "minimum": 1, "maximum": 64}, "number of modes")], tag="models")},
+    "/api/v1/models/{id}/campbell": {"get": op("closed-loop Campbell diagram with the PID (amb campbell-cl, paper Fig. 9); compute lane", {**ok("campbell", {"type": "object"}), **errors(400, 401, 404, 422, 503)},
+        params=[ID, q("max_rpm", {"type": "number", "default": 12000, "maximum": 30000}, "top speed"), q("points", {"type": "integer", "default": 61, "minimum": 2, "maximum": 400}, "speed points")], tag="models")},
     "/api/v1/controllers": {
         "get": op("list controllers (newest first)", {**ok("page", ref("Page")), **errors(400, 401)}, params=[LIMIT, CURSOR], tag="controllers"),
         "post": op("upload a controller file", {**ok("the controller", ref("Controller"), "201"), **errors(400, 401, 403, 413, 415, 422)},
@@ -93,7 +93,7 @@ paths = {
                                                            **errors(400, 401, 403, 409, 413, 415, 422, 503), "429": RETRY},
                    request=body(ref("RunStart")), idempotent=True, tag="runs")},
     "/api/v1/runs/{id}": {"get": op("state, progress, params, provenance", {**ok("run", ref("Run")), **errors(401, 404)}, params=[ID], tag="runs")},
-    "/api/v1/runs/{id}/abort": {"post": op("abort (state becomes aborted)", {"202": {"description": "aborted", "content": {"application/json": {"schema": ref("Run")}}}, **errors(401, 403, 404, 409)},
+    "/api/v1/runs/{id}/abort": {"post": op("abort (state becomes aborted)", {"202": {"description": "aborted", "content": {"application/json": {"schema": ref("Run")}}}, **errors(401, 403, 404, 409, 415)},
         params=[ID], idempotent=True, tag="runs")},
     "/api/v1/runs/{id}/resume": {"post": op("continue an interrupted, aborted or failed frf run: a new run (Location) that keeps its committed points and measures the rest",
         {"202": {"description": "the new run, queued", "content": {"application/json": {"schema": ref("Run")}}}, **errors(401, 403, 404, 409, 415, 503), "429": RETRY},
@@ -108,8 +108,14 @@ paths = {
                  "content": {"text/csv": {"schema": {"type": "string"}}, "application/octet-stream": {"schema": {"type": "string", "format": "binary"}}}},
          **errors(400, 401, 404)},
         params=[ID, q("format", {"enum": ["csv", "binary"], "default": "csv"}, "csv or binary")], tag="runs")},
-    "/api/v1/stream": {"get": op("WebSocket: subscribe to telemetry and events (see docs/API.md); token by Authorization header or ?access_token=",
-        {"101": {"description": "switching protocols"}, **errors(401, 404), "426": PROBLEM}, tag="stream")},
+    "/api/v1/stream": {"get": op("WebSocket: subscribe to telemetry and events (see docs/API.md); token by Authorization header or ?access_token= (on this upgrade only)",
+        {"101": {"description": "switching protocols"}, **errors(401, 403, 404, 421, 429), "426": PROBLEM}, tag="stream")},
+    "/api/v1/tokens": {"get": op("list bearer tokens: id, role, created, last used, revoked (never a secret)", {**ok("page", ref("TokenPage")), **errors(400, 401, 403, 429)},
+        params=[LIMIT, CURSOR], tag="service")},
+    "/api/v1/tokens/audit": {"get": op("failed token attempts, throttles, tokens created and revoked (newest first)", {**ok("page", ref("Page")), **errors(400, 401, 403, 429)},
+        params=[LIMIT, CURSOR], tag="service")},
+    "/api/v1/tokens/{id}/revoke": {"post": op("revoke a token (401 from then on; again is a no-op)", {**ok("the token", ref("Token")), **errors(401, 403, 404, 415, 429)},
+        params=[ID], tag="service")},
 }
 
 hist = {"type": "object", "properties": {"p50": {"type": "number"}, "p99": {"type": "number"}, "max": {"type": "number"}}}
@@ -160,6 +166,9 @@ components = {
             "model_id": {"type": "integer"}, "controller_id": {"type": "integer"}, "frf_run_id": {"type": "integer"},
             "result_controller_id": {"type": "integer"}, "has_result": {"type": "boolean"}}},
         "Page": {"type": "object", "properties": {"items": {"type": "array", "items": {"type": "object"}}, "next_cursor": {"type": ["string", "null"]}}},
+        "Token": {"type": "object", "properties": {"id": {"type": "integer"}, "role": {"enum": ["viewer", "operator"]}, "created_at": {"type": "string"},
+                  "last_used_at": {"type": ["string", "null"]}, "revoked_at": {"type": ["string", "null"]}, "revoked": {"type": "boolean"}}},
+        "TokenPage": {"type": "object", "properties": {"items": {"type": "array", "items": ref("Token")}, "next_cursor": {"type": ["string", "null"]}}},
         "PointPage": {"type": "object", "properties": {"items": {"type": "array", "items": {"type": "object", "properties": {"seq": {"type": "integer"}, "row": {"type": "object"}}}},
                       "next_cursor": {"type": ["string", "null"]}}},
     },
@@ -167,7 +176,10 @@ components = {
 
 doc = {
     "openapi": "3.1.0",
-    "info": {"title": "ambd", "version": "0.1.0", "description": "Supervisory daemon of the AMB flexible-rotor rig. Human summary: docs/API.md."},
+    "info": {"title": "ambd", "version": "0.1.0", "description": "Supervisory daemon of the AMB flexible-rotor rig. Human summary: docs/API.md. "
+             "Every route may also answer 400 (unparsable request), 414 (target over 8 KiB), 431 (headers over 16 KiB), 421 (Host not loopback nor allowed), "
+             "403 (a browser Origin not the daemon's own nor allowed), 415 (a POST without Content-Type: application/json), 429 (too many failed tokens; Retry-After) "
+             "and, on the compute lane, 503 (queue full or waited too long; Retry-After), all as problem+json."},
     "servers": [{"url": "http://127.0.0.1:8080"}],
     "security": [{"bearer": []}],
     "paths": paths,

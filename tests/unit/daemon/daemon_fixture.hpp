@@ -74,7 +74,9 @@ struct DaemonFixture {
     split_target(target, r.path, r.query);
     r.headers = std::move(headers);
     r.body = body;
-    if (!body.empty() && !r.headers.count("content-type")) r.headers["content-type"] = "application/json";
+    // Every POST says application/json, also without a body (as every client in the repo does).
+    if ((method == "POST" || !body.empty()) && !r.headers.count("content-type"))
+      r.headers["content-type"] = "application/json";
     Response resp = router.handle(r, *services);
     if (!resp.defer) return resp;
     // A deferred response (activation): as the server does, but this caller waits.
