@@ -1,6 +1,8 @@
 // Controller design from the form (PID + LQG2 with the Table 2 weights; a PID with kp = -20000), the checks
-// and Hankel singular values, and activation: a stable controller activates after the confirmation; the
-// unstable one is refused with a 409 problem whose reason and poles the page shows.
+// and Hankel singular values, and activation, judged by the daemon on the running rig: a stable controller
+// activates after the confirmation -- through the override flow when the daemon asks for one (zone C on the
+// rig), whose per-channel table names the channels "AMB 1 x" ...; the unstable one is refused with a 409
+// problem whose reason and poles the page shows, and its checks show "unstable", never a zone badge.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -39,7 +41,7 @@ async function activate() {
   await page.click('#confirm-ok');
 }
 
-test('PID + LQG2 design: checks and Hankel singular values; activation after confirmation', { timeout: 180000 }, async () => {
+test('PID + LQG2 design: checks and Hankel singular values; activation after confirmation (override when asked)', { timeout: 180000 }, async () => {
   const id = await designFromForm('design-lqg');
   const r = await page.evaluate(() => ({ stable: document.getElementById('ctl-checks').dataset.stable,
     hsv: Number(document.getElementById('hsv-plot').dataset.points), text: document.getElementById('ctl-checks').textContent }));
@@ -47,19 +49,50 @@ test('PID + LQG2 design: checks and Hankel singular values; activation after con
   assert.equal(r.stable, 'true');
   assert.ok(r.hsv >= 6, `Hankel singular values shown: ${r.hsv}`);
   assert.match(r.text, /zone/);
+  assert.match(r.text, /designed-for plant/, 'the zone says which plant it was computed on');
   await shot(page, 'controllers-lqg2-checks');
   await activate();
-  await page.waitForSelector('#ctl-activated:not([hidden])', { timeout: 20000 }).catch(async () => {
+  await page.waitForSelector('#ctl-activated:not([hidden]), #ctl-refusal:not([hidden])', { timeout: 30000 });
+  let overridden = false;
+  if (await page.isVisible('#ctl-refusal')) {
+    const ref = await page.evaluate(() => {
+      const box = document.getElementById('ctl-refusal');
+      return { text: box.textContent, decision: box.dataset.decision, reason: box.dataset.reason,
+        channels: [...box.querySelectorAll('td.channel-name')].map((td) => td.textContent), offer: !!document.getElementById('ctl-override') };
+    });
+    console.log(`LQG2 activation answered ${ref.decision} (${ref.reason}); channels ${ref.channels.join(', ')}`);
+    if (!ref.offer) throw new Error(`activation of the stable LQG2 controller refused without an override offer: ${ref.text}`);
+    assert.match(ref.text, /AMB 1 x/, 'the refusal names the channels');
+    assert.deepEqual(ref.channels.slice().sort(), ['AMB 1 x', 'AMB 1 y', 'AMB 2 x', 'AMB 2 y']);
+    await shot(page, 'controllers-lqg2-needs-override');
+    // the reason is required: a too-short one does not close the dialog
+    await page.click('#ctl-override');
+    await page.waitForSelector('#override-dialog[open]');
+    await page.fill('#override-reason', 'ok');
+    await page.click('#override-ok');
+    assert.equal(await page.isVisible('#override-dialog'), true, 'a 2-character reason was accepted');
+    await page.fill('#override-reason', 'browser test: zone C accepted for the LQG2 check');
+    await page.click('#override-ok');
+    overridden = true;
+  }
+  await page.waitForSelector('#ctl-activated:not([hidden])', { timeout: 30000 }).catch(async () => {
     throw new Error(`activation of the stable LQG2 controller failed: ${await page.textContent('#ctl-refusal')} / ${await page.textContent('#status-text')}`);
   });
+  const ok = await page.evaluate(() => ({ text: document.getElementById('ctl-activated').textContent, decision: document.getElementById('ctl-activated').dataset.decision }));
+  console.log(`LQG2 activated (${ok.decision}): ${ok.text.slice(0, 200)}`);
+  if (overridden) assert.equal(ok.decision, 'accepted_with_override');
+  assert.match(ok.text, /AMB 1 x/, 'the accepted check lists the channels');
+  await shot(page, 'controllers-lqg2-activated');
   await showTab(page, 'rig');
   await page.waitForFunction((cid) => document.getElementById('rig-controller').textContent.includes(`#${cid}`), id, { timeout: 10000 });
-  assert.deepEqual(unexpectedErrors(errors), []);
+  assert.deepEqual(unexpectedErrors(errors, overridden ? [409] : []), []);
 });
 
 test('activating an unstable PID (kp = -20000) shows the refusal', { timeout: 180000 }, async () => {
   const id = await designFromForm('design-pid', { kp: -20000 });
   assert.equal(await page.getAttribute('#ctl-checks', 'data-stable'), 'false', 'the checks show the loop unstable');
+  const badges = await page.$$eval('#ctl-checks .zone', (z) => z.map((b) => b.textContent));
+  assert.ok(badges.length > 0 && badges.every((b) => b === 'unstable'), `zone badges on an unstable loop: ${badges.join(', ')}`);
   await activate();
   await page.waitForSelector('#ctl-refusal:not([hidden])', { timeout: 20000 });
   const r = await page.evaluate(() => ({ status: document.getElementById('ctl-refusal').dataset.status,

@@ -1,10 +1,13 @@
 // Controllers: design (POST /api/v1/runs kind "design-lqg" | "design-pid", the request of
 // schema/design_request.schema.json with the paper's Table 2 weights as defaults), the stored controllers,
 // a controller's checks (closed-loop poles, margins, ISO 14839-3 zone) and Hankel singular values, and
-// activation on the rig after a confirmation. A refusal (409 problem+json with reason and poles) is shown
-// in full next to the button as well as on the status bar.
+// activation on the rig after a confirmation. Two sets of checks are shown, each labelled with what it was
+// computed on: the controller file's own (the plant it was designed for) and the daemon's activation check
+// (the running rig profile). The outcome of an activation -- accepted, needs an override, refused -- is shown
+// in full next to the button (js/activation.js), with the override flow when the daemon allows one.
 
 import { api, fmt, fmtTime, el, status, ApiError } from './api.js';
+import { isUnstable, zoneBadge, poleText, acceptedBox, refusalBox, askOverrideReason, channelTable } from './activation.js';
 import { makePlot, logSafe, logAxisValues, logRange } from './plots.js';
 import { startRun, watchRun } from './runs.js';
 
@@ -28,6 +31,7 @@ export class ControllersPanel {
     this.controllers = [];
     this.current = null;
     this.edited = new Set();
+    this.rigChecks = new Map();  // controller id -> the last activation check the daemon answered for it
     const form = $('design-form');
     form.addEventListener('submit', (ev) => { ev.preventDefault(); this.design(); });
     form.kind.addEventListener('change', () => this.kindChanged());
@@ -113,47 +117,61 @@ export class ControllersPanel {
     $('ctl-activated').hidden = true;
     for (const tr of document.querySelectorAll('#controllers-table tbody tr')) tr.classList.toggle('selected', tr.dataset.controllerId === String(c.id));
     const file = c.file || {};
-    this.renderChecks(file.checks, file.design, file);
+    this.renderChecks(file.checks, file.design, { ...file, id: c.id });
     this.renderHsv(file.design);
     this.updateButtons();
   }
 
   renderChecks(checks, design, file) {
     const box = $('ctl-checks');
-    if (!checks) { box.replaceChildren(el('p', { class: 'muted', text: 'this controller file carries no checks' })); return; }
-    const stable = checks.stable;
-    const zone = checks.iso14839_zone;
-    const parts = [
-      el('p', {},
-        el('span', { class: stable ? 'check-ok' : 'check-bad', text: stable ? 'closed loop stable' : 'closed loop UNSTABLE' }),
-        ` · max closed-loop pole |z| = ${fmt(checks.max_pole_modulus, 6)}`,
-        ' · ISO 14839-3 zone ', el('span', { class: 'zone', dataset: { zone: zone || '' }, text: zone || '?' })),
-    ];
-    if (design) {
-      parts.push(el('p', { class: 'small muted', text: [design.preset && `preset ${design.preset}`, design.full_order !== undefined && `order ${design.full_order} -> ${design.reduced_order}`,
-        design.error_bound !== undefined && `reduction bound ${fmt(design.error_bound, 3)}`, design.hinf_error !== undefined && `H∞ error ${fmt(design.hinf_error, 3)}`,
-        file.plant_hash && `plant ${file.plant_hash}`].filter(Boolean).join(' · ') }));
+    const parts = [];
+    if (!checks) {
+      parts.push(el('p', { class: 'muted', text: 'this controller file carries no checks' }));
+    } else {
+      const unstable = isUnstable(checks);
+      const zone = checks.iso14839_zone;
+      const maxMod = checks.max_pole_modulus ?? (checks.stability && checks.stability.max_modulus);
+      parts.push(el('h3', { text: 'Checks on the designed-for plant' }),
+        el('p', { class: 'small muted', text: `from the controller file (${file.plant_hash ? `plant ${file.plant_hash}` : 'the plant of its design'}${design && design.preset ? `, preset ${design.preset}` : ''}); the rig that runs may differ -- its own check is made on activation` }),
+        el('p', { class: 'checks-summary' },
+          el('span', { class: unstable ? 'check-bad' : 'check-ok', text: unstable ? 'closed loop UNSTABLE' : 'closed loop stable' }),
+          ` · max closed-loop pole |z| = ${fmt(maxMod, 6)}`,
+          ' · ISO 14839-3 zone (designed-for plant) ', zoneBadge(zone, { unstable })));
+      if (design) {
+        parts.push(el('p', { class: 'small muted', text: [design.preset && `preset ${design.preset}`, design.full_order !== undefined && `order ${design.full_order} -> ${design.reduced_order}`,
+          design.error_bound !== undefined && `reduction bound ${fmt(design.error_bound, 3)}`, design.hinf_error !== undefined && `H∞ error ${fmt(design.hinf_error, 3)}`,
+          file.plant_hash && `plant ${file.plant_hash}`].filter(Boolean).join(' · ') }));
+      }
+      const poles = checks.unstable_poles || [];
+      if (poles.length) {
+        parts.push(el('h3', { text: `Unstable closed-loop poles (z-plane, ${poles.length})` }),
+          el('p', { class: 'small', text: poles.slice(0, 12).map((p) => poleText(p)).join(', ') + (poles.length > 12 ? ' …' : '') }));
+      }
+      if (Array.isArray(checks.margins)) {
+        parts.push(el('h3', { text: 'Margins per channel (designed-for plant)' }), el('table', { class: 'compact' },
+          el('thead', {}, el('tr', {}, ...['channel', 'gain margin', 'lower GM', 'phase margin °', 'delay margin ms'].map((t) => el('th', { text: t })))),
+          el('tbody', {}, ...checks.margins.map((m, i) => el('tr', {}, el('td', { text: m.channel ?? i }),
+            el('td', { class: 'num', text: fmt(m.gain_margin, 3) }), el('td', { class: 'num', text: fmt(m.gain_margin_lower, 3) }),
+            el('td', { class: 'num', text: fmt(m.phase_margin_deg, 3) }), el('td', { class: 'num', text: fmt(m.delay_margin_s * 1000, 3) }))))));
+      }
+      if (Array.isArray(checks.sensitivity)) {
+        parts.push(el('h3', { text: 'Sensitivity peaks, ISO 14839-3 (designed-for plant)' }), el('table', { class: 'compact' },
+          el('thead', {}, el('tr', {}, ...['channel', 'peak', 'at Hz', 'zone'].map((t) => el('th', { text: t })))),
+          el('tbody', {}, ...checks.sensitivity.map((s, i) => el('tr', {}, el('td', { text: s.channel ?? i }), el('td', { class: 'num', text: fmt(s.peak, 3) }),
+            el('td', { class: 'num', text: fmt(s.freq_hz, 4) }), el('td', {}, zoneBadge(s.zone, { unstable })))))));
+      }
+      box.dataset.stable = String(!unstable);
     }
-    const unstable = checks.unstable_poles || [];
-    if (unstable.length) {
-      parts.push(el('h3', { text: `Unstable closed-loop poles (z-plane, ${unstable.length})` }),
-        el('p', { class: 'small', text: unstable.slice(0, 12).map((p) => poleText(p)).join(', ') + (unstable.length > 12 ? ' …' : '') }));
-    }
-    if (Array.isArray(checks.margins)) {
-      parts.push(el('h3', { text: 'Margins per channel' }), el('table', { class: 'compact' },
-        el('thead', {}, el('tr', {}, ...['channel', 'gain margin', 'lower GM', 'phase margin °', 'delay margin ms'].map((t) => el('th', { text: t })))),
-        el('tbody', {}, ...checks.margins.map((m, i) => el('tr', {}, el('td', { text: m.channel ?? i }),
-          el('td', { class: 'num', text: fmt(m.gain_margin, 3) }), el('td', { class: 'num', text: fmt(m.gain_margin_lower, 3) }),
-          el('td', { class: 'num', text: fmt(m.phase_margin_deg, 3) }), el('td', { class: 'num', text: fmt(m.delay_margin_s * 1000, 3) }))))));
-    }
-    if (Array.isArray(checks.sensitivity)) {
-      parts.push(el('h3', { text: 'Sensitivity peaks (ISO 14839-3)' }), el('table', { class: 'compact' },
-        el('thead', {}, el('tr', {}, ...['channel', 'peak', 'at Hz', 'zone'].map((t) => el('th', { text: t })))),
-        el('tbody', {}, ...checks.sensitivity.map((s, i) => el('tr', {}, el('td', { text: s.channel ?? i }), el('td', { class: 'num', text: fmt(s.peak, 3) }),
-          el('td', { class: 'num', text: fmt(s.freq_hz, 4) }), el('td', {}, el('span', { class: 'zone', dataset: { zone: s.zone || '' }, text: s.zone || '?' })))))));
+    const rig = this.rigChecks.get(String(file.id ?? (this.current && this.current.id)));
+    if (rig) {
+      const unstable = isUnstable(rig);
+      parts.push(el('h3', { text: 'On the running rig (last activation check)' }),
+        el('p', { class: 'small' }, `${rig.decision || '?'}${rig.reason ? ` · ${rig.reason}` : ''} · profile ${rig.profile ? `${rig.profile.name} (${rig.profile.source})` : '?'} · zone (running rig) `,
+          zoneBadge(rig.iso14839_zone, { unstable })),
+        Array.isArray(rig.channels) && rig.channels.length ? channelTable(rig.channels, { unstable }) : el('p', { class: 'small muted', text: 'no per-channel margins (the loop is unstable on the rig)' }));
     }
     box.replaceChildren(...parts);
-    box.dataset.stable = String(!!stable);
+    if (!checks) delete box.dataset.stable;
   }
 
   hsvEmpty(note = 'no Hankel singular values: pick a PID + LQG controller') {
@@ -202,54 +220,39 @@ export class ControllersPanel {
   async activate() {
     const c = this.current;
     if (!c) return;
-    const ok = await confirmDialog(`Activate controller #${c.id} "${c.name}" on the rig? The swap happens at a tick boundary after the daemon's stability check.`);
+    const ok = await confirmDialog(`Activate controller #${c.id} "${c.name}" on the rig? The daemon checks it on the running rig profile first; the swap happens at a tick boundary.`);
     if (!ok) return;
-    const refusal = $('ctl-refusal');
-    const done = $('ctl-activated');
-    refusal.hidden = true;
-    done.hidden = true;
+    await this.postActivation(c, {});
+  }
+
+  async postActivation(c, body, { afterOverride = false } = {}) {
+    $('ctl-refusal').hidden = true;
+    $('ctl-activated').hidden = true;
+    $('ctl-activate').disabled = true;
     try {
-      const { data } = await api(`/api/v1/controllers/${encodeURIComponent(c.id)}/activate`, { method: 'POST' });
-      done.replaceChildren(el('h4', { text: `Controller #${c.id} is active` }),
-        el('div', { text: `rig: ${data && data.lifecycle} · active ${data && data.active_controller ? `${data.active_controller.name} (#${data.active_controller.id})` : '?'}` }));
-      done.hidden = false;
-      status(`controller #${c.id} activated`, 'ok');
+      const { data } = await api(`/api/v1/controllers/${encodeURIComponent(c.id)}/activate`, { method: 'POST', body });
+      if (data && data.activation_check) this.rigChecks.set(String(c.id), data.activation_check);
+      acceptedBox(c, data);
+      status(`controller #${c.id} activated${body.override ? ' with override' : ''}`, 'ok');
       this.app.emit('rig-refresh');
       await this.refresh();
     } catch (e) {
       if (!(e instanceof ApiError)) throw e;
-      this.showRefusal(e);
+      const p = e.problem || {};
+      if (p.checks) this.rigChecks.set(String(c.id), { ...p.checks, decision: p.decision, reason: p.reason, channels: p.checks.zones });
+      refusalBox(e, { afterOverride, onOverride: p.decision ? (problem) => this.override(c, problem) : null });
+    } finally {
+      this.updateButtons();
+      if (this.current && String(this.current.id) === String(c.id)) {
+        const file = c.file || {};
+        this.renderChecks(file.checks, file.design, { ...file, id: c.id });
+      }
     }
   }
 
-  showRefusal(e) {
-    const p = e.problem || {};
-    const checks = p.checks || {};
-    const poles = checks.poles || checks.unstable_poles || [];
-    const box = $('ctl-refusal');
-    box.replaceChildren(
-      el('h4', { text: `Activation refused (${e.status || 'network'}${p.title ? ` ${p.title}` : ''})` }),
-      el('div', { class: 'reason', text: p.reason || p.detail || 'no reason given' }),
-      p.detail && p.reason && p.detail !== p.reason ? el('div', { class: 'muted', text: p.detail }) : null,
-      checks.max_pole_modulus !== undefined ? el('div', { text: `max closed-loop pole |z| = ${fmt(checks.max_pole_modulus, 6)}` }) : null,
-      poles.length ? el('div', { class: 'poles', text: `poles: ${poles.slice(0, 12).map(poleText).join(', ')}${poles.length > 12 ? ` … (${poles.length})` : ''}` }) : null,
-      checks.iso14839_zone ? el('div', {}, 'ISO 14839-3 zone ', el('span', { class: 'zone', dataset: { zone: checks.iso14839_zone }, text: checks.iso14839_zone })) : null,
-      checks.zones !== undefined ? el('div', { text: `sensitivity zones: ${zonesText(checks.zones)}` }) : null);
-    box.dataset.status = String(e.status);
-    box.hidden = false;
+  async override(c, problem) {
+    const reason = await askOverrideReason(c, problem);
+    if (!reason) return;
+    await this.postActivation(c, { override: { reason } }, { afterOverride: true });
   }
-}
-
-function poleText(p) {
-  if (Array.isArray(p)) return `${fmt(p[0], 4)}${p[1] >= 0 ? '+' : '−'}${fmt(Math.abs(p[1]), 4)}j`;
-  if (p && typeof p === 'object') return `${fmt(p.re, 4)}${p.im >= 0 ? '+' : '−'}${fmt(Math.abs(p.im), 4)}j`;
-  return String(p);
-}
-
-function zonesText(z) {
-  if (typeof z === 'string') return z;
-  if (!Array.isArray(z)) return JSON.stringify(z);
-  return z.map((c, i) => (c && typeof c === 'object'
-    ? `channel ${c.channel ?? i} ${c.zone ?? '?'} (peak ${fmt(c.peak, 3)} at ${fmt(c.freq_hz, 4)} Hz)`
-    : String(c))).join('; ');
 }

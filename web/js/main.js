@@ -11,6 +11,7 @@ import { FrfPanel } from './frf.js';
 import { CampbellPanel } from './campbell.js';
 import { ControllersPanel } from './controllers.js';
 import { RunsPanel } from './runs.js';
+import { EventsPanel } from './events.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -35,9 +36,9 @@ class App {
     if (!this.listeners.has(ev)) this.listeners.set(ev, new Set());
     this.listeners.get(ev).add(fn);
   }
-  emit(ev, arg) {
+  emit(ev, ...args) {
     for (const fn of this.listeners.get(ev) || []) {
-      try { fn(arg); } catch (e) { status(`internal error in ${ev} handler: ${e.message}`, 'error', { sticky: true }); throw e; }
+      try { fn(...args); } catch (e) { status(`internal error in ${ev} handler: ${e.message}`, 'error', { sticky: true }); throw e; }
     }
   }
   takeBufferedPoints(id) {
@@ -46,6 +47,12 @@ class App {
     return rows;
   }
   isOperator() { return this.role === 'operator'; }
+  /** The stored controller's name, when the controllers list has it. */
+  controllerName(id) {
+    const list = (this.controllers && this.controllers.controllers) || [];
+    const c = list.find((x) => String(x.id) === String(id));
+    return c ? c.name : null;
+  }
 
   async loadRole() {
     try {
@@ -132,6 +139,7 @@ async function main() {
   app.stream.on('telemetry', (m) => app.orbits.feedTelemetry(m));
 
   app.rig = new RigPanel({ stream: app.stream, app });
+  app.events = new EventsPanel({ app, stream: app.stream });
   app.runs = new RunsPanel({ app });
   app.runups = new RunupPanel({ app });
   app.frf = new FrfPanel({ app });
@@ -142,7 +150,7 @@ async function main() {
   app.on('tab', (name) => { if (name === 'runs') app.runs.refresh(); });
 
   app.refreshAll = async () => {
-    await Promise.allSettled([app.rig.refresh(), app.runs.refresh(), app.runups.refreshRuns(), app.frf.refreshRuns(),
+    await Promise.allSettled([app.rig.refresh(), app.rig.refreshProfile(), app.events.refresh(), app.runs.refresh(), app.runups.refreshRuns(), app.frf.refreshRuns(),
       app.campbell.refreshModels(), app.controllers.refresh()]);
   };
 
