@@ -125,8 +125,8 @@ def amb_check_nominal(controller_file):
     old activation gate judged."""
     path = os.path.join(TMP, "check_%d.json" % os.getpid())
     with open(path, "w") as fh:
-        json.dump({"controller": controller_file, "preset": "paper-rig"}, fh)
-    out = subprocess.run([ARGS.amb, "check", path], capture_output=True, text=True, timeout=120)
+        json.dump(controller_file, fh)
+    out = subprocess.run([ARGS.amb, "check", "--controller", path], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)
 
@@ -189,7 +189,8 @@ class Activation(unittest.TestCase):
                 if st == 409:
                     self.assertIn(body["reason"], ("unstable", "iso14839_zone_D", "delay_margin", "iso14839_zone_C",
                                                    "delay_margin_floor"))
-                    self.assertIn("AMB", json.dumps(body["checks"]["zones"]) + "AMB")
+                    if body["reason"] != "unstable":  # margins are computed for stable loops only
+                        self.assertIn("AMB 1 x", json.dumps(body["checks"]["zones"]))
                     outcomes.append("refused: " + body["reason"])
                     continue
                 self.assertEqual(st, 200, body)
@@ -276,7 +277,7 @@ class Stop(unittest.TestCase):
             t0 = time.monotonic()
             st, _, s = post(d, "/api/v1/rig/commands", {"command": "stop"})
             self.assertEqual(st, 200, s)
-            self.assertEqual(s["stop"], "ramp") if s["stop"] != "none" else None
+            wait_until(lambda: rig(d)["stop"] == "ramp", 2)
             samples = []
             while time.monotonic() - t0 < 40:
                 s = rig(d)
@@ -316,8 +317,11 @@ class Recovery(unittest.TestCase):
         try:
             safe_id_cache[d] = safe_id(d)
             cid, scale, _ = find_marginal(d)
-            # A wrong model: the nominal paper rig (the truth has kx +12 %).
-            st, _, prof = d.http("PUT", "/api/v1/rig/profile", {"profile": {"preset": "paper-rig"}}, headers=J)
+            # A wrong model: magnets 30 % weaker than nominal (the truth has kx +12 %), so the checks
+            # think the marginal PID is comfortable.
+            st, _, prof = d.http("PUT", "/api/v1/rig/profile",
+                                 {"profile": {"preset": "paper-rig", "kx_scale": 0.7, "name": "a wrong model"}},
+                                 headers=J)
             self.assertEqual(st, 200, prof)
             self.assertEqual(prof["source"], "operator model")
             levitate_at(d, 3000)
