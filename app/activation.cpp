@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <future>
 #include <sstream>
 
 #include "rt/core/error.hpp"
@@ -178,14 +177,11 @@ ActivationReport check_activation(const RigProfile& profile, const codec::Contro
     // Margins where the rig is now and at the top of its range.
     const auto names = channel_names(static_cast<int>(n_amb));
     const std::size_t now = static_cast<std::size_t>(std::find(speeds.begin(), speeds.end(), current) - speeds.begin());
-    // The two are independent (plain Eigen, no shared state): one per core.
-    auto top = std::async(std::launch::async, [&] {
-      return speeds.back() != current ? channel_checks(plants.back(), K, speeds.back(), names, policy.check_grid)
-                                      : std::vector<ChannelReport>{};
-    });
     r.channels = channel_checks(plants[now], K, current, names, policy.check_grid);
-    const auto at_top = top.get();
-    for (std::size_t i = 0; i < at_top.size(); ++i) merge_worst(r.channels[i], at_top[i]);
+    if (policy.margins_at_top_speed && speeds.back() != current) {
+      const auto at_top = channel_checks(plants.back(), K, speeds.back(), names, policy.check_grid);
+      for (std::size_t i = 0; i < at_top.size(); ++i) merge_worst(r.channels[i], at_top[i]);
+    }
     r.zone = 'A';
     r.min_delay_margin_s = std::numeric_limits<double>::infinity();
     for (const auto& c : r.channels) {

@@ -9,8 +9,12 @@
 //    reach: gyroscopics split forward and backward whirl, so a controller
 //    stable at rest can be unstable at 8,000 rpm.
 //  - Loop-at-a-time margins and ISO 14839-3 sensitivity peaks per channel
-//    (AMB 1 x, AMB 2 x, AMB 1 y, AMB 2 y) at the current speed and at the
-//    top of the range; the worst of the two per channel.
+//    (AMB 1 x, AMB 2 x, AMB 1 y, AMB 2 y) at the current speed (and, with
+//    margins_at_top_speed, also at the top of the range, the worst of the
+//    two per channel). They cost most of the check (about 1 s on a quiet
+//    2-core machine, mostly frequency-response evaluations of the ~70-state
+//    two-plane plant in the peak and crossover refinement), hence one speed
+//    by default; stability, the part gyroscopics can break, covers the range.
 //  - The loop's measured timing (hardware only, i.e. deadline pacing): the
 //    smallest delay margin must exceed the observed p99.9 wake latency plus
 //    the p99.9 compute time, because that much extra delay the loop really
@@ -42,6 +46,7 @@ struct ActivationPolicy {
   int speed_points = 11;               ///< grid 0 .. max_speed_rpm for stability
   int check_grid = 1000;               ///< frequency points of margins / sensitivity (narrow bending peaks)
   bool refusals_overridable = false;   ///< an override may accept a refused controller
+  bool margins_at_top_speed = false;   ///< margins and zones also at max_speed_rpm (doubles the cost)
 };
 
 /// The loop's timing measured so far (LoopStats histograms), seconds.

@@ -115,7 +115,8 @@ TEST(Activation, ControllerStableOnNominalButNotOnTheRunningProfileIsRefused) {
   EXPECT_EQ(forced.reason, "unstable");
   // The simulated rig: levitated on nominal magnets, lost with kx +40 %.
   EXPECT_LT(simulated_max_displacement(f, 1.0, 1.0), 0.2e-3);
-  EXPECT_GT(simulated_max_displacement(f, 1.4, 1.0), 0.25e-3);
+  // |z| = 1.0004: an e-fold per ~0.25 s from the 0.5 um noise, so 4 s to lose it.
+  EXPECT_GT(simulated_max_displacement(f, 1.4, 4.0), 0.25e-3);
   std::printf("kp x%.3f: nominal %s; kx +40 %%: %s (check %.0f ms)\n", *scale, to_string(accepted.decision),
               refused.detail.c_str(), refused.elapsed_s * 1e3);
 }

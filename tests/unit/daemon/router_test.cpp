@@ -297,6 +297,8 @@ TEST(Router, OpenApiDocumentAndRouteTableAgree) {
   auto run = d.call_json("POST", "/api/v1/runs", R"({"kind":"record","params":{"seconds":0.3,"rate_hz":100}})");
   EXPECT_EQ(d.wait_run(run.at("id").get<std::int64_t>()).at("state"), "completed");
   const auto token = d.store.insert_token(hash_hex("a token to list and revoke"), "viewer");
+  // An activation (of the safe PID) so that activations/{id} has one to answer.
+  const auto activation = d.call_json("POST", "/api/v1/controllers/" + std::to_string(d.safe_id) + "/activate", "{}");
   for (const auto& [method, path] : documented) {
     std::string p = path;
     const auto pos = p.find("{id}");
@@ -305,6 +307,7 @@ TEST(Router, OpenApiDocumentAndRouteTableAgree) {
       if (p.rfind("/api/v1/models", 0) == 0) id = std::to_string(model.at("id").get<int>());
       if (p.rfind("/api/v1/runs", 0) == 0) id = std::to_string(run.at("id").get<int>());
       if (p.rfind("/api/v1/tokens", 0) == 0) id = std::to_string(token);
+      if (p.rfind("/api/v1/activations", 0) == 0) id = std::to_string(activation.at("activation_id").get<int>());
       p.replace(pos, 4, id);
     }
     const auto resp = d.call(method, p, method == "POST" ? "{}" : "");

@@ -125,9 +125,12 @@ TEST(RunManager, PrivateSimulatedRigTimeLeavesTheLiveRigFree) {
   // A live run still owns the rig, alone.
   const auto rec = started(d, R"({"kind":"record","params":{"seconds":30}})");
   EXPECT_EQ(d.runs->rig_run(), rec);
-  EXPECT_EQ(post(d, "/api/v1/rig/commands", R"({"command":"stop"})").status, 409);
+  EXPECT_EQ(post(d, "/api/v1/rig/commands", R"({"command":"levitate"})").status, 409);
   EXPECT_EQ(post(d, "/api/v1/runs", R"({"kind":"runup","params":{"live":true}})").status, 409);
-  EXPECT_EQ(post(d, run_path(rec, "/abort")).status, 202);
+  // Issue 12: stop always reaches the rig; it aborts the live run that owns it.
+  EXPECT_EQ(post(d, "/api/v1/rig/commands", R"({"command":"stop"})").status, 200);
+  EXPECT_EQ(d.wait_run(rec).at("state"), "aborted");
+  EXPECT_EQ(post(d, run_path(rec, "/abort")).status, 409);
 }
 
 TEST(RunManager, EveryRunningRunHeartbeats) {

@@ -112,6 +112,7 @@ TEST(Supervision, ActivationNeverBlocksAHandlerThread) {
         r.method = i % 2 ? "GET" : "POST";
         r.target = i % 2 ? "/api/v1/rig" : "/api/v1/controllers/" + std::to_string(id) + "/activate";
         split_target(r.target, r.path, r.query);
+        if (r.method == "POST") r.headers["content-type"] = "application/json";
         const auto t0 = std::chrono::steady_clock::now();
         Response resp = d.router.handle(r, *d.services);
         ms[static_cast<std::size_t>(i)] =
