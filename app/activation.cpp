@@ -109,6 +109,8 @@ void decide(ActivationReport& r, const ActivationPolicy& policy, const std::opti
     d << "stable from 0 to " << r.speeds.back().speed_rpm << " rpm, zone " << r.zone << ", delay margin "
       << ms(r.min_delay_margin_s);
   }
+  r.overridable = r.decision == Decision::kNeedsOverride ||
+                  (r.decision == Decision::kRefuse && policy.refusals_overridable);
   if (r.decision == Decision::kRefuse && override_reason && policy.refusals_overridable) {
     r.decision = Decision::kAcceptWithOverride;
     d << "; overridden by the operator (the trial window is the safety net)";
@@ -228,6 +230,7 @@ json to_json(const ActivationReport& r) {
             {"compute_p999_s", r.timing.compute_p999_s}}},
           {"profile", {{"name", r.profile_name}, {"source", r.profile_source}}},
           {"override", r.override_reason ? json{{"reason", *r.override_reason}} : json(nullptr)},
+          {"overridable", r.overridable},
           {"speeds", speeds},
           {"channels", channels},
           {"elapsed_s", r.elapsed_s}};

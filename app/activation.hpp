@@ -87,6 +87,7 @@ struct ActivationReport {
   LoopTiming timing;
   std::string profile_name, profile_source;
   std::optional<std::string> override_reason;
+  bool overridable = false;  ///< an override with a reason would be accepted
   double elapsed_s = 0.0;
 };
 

@@ -155,15 +155,17 @@ def main():
         # ambd checks each on the running rig's model; zone C needs an explicit
         # override with a reason, which ambd logs. The paper flow's LQGs are
         # zone C by design (docs/PAPER_RIG.md), so this script says so.
+        # "Back to the PID" is back to the rig's own safe PID, which every trip hands over to anyway.
+        ctrl_live = dict(ctrl, PID=c.request("GET", "/api/v1/rig")[2]["active_controller"]["id"])
         for k in ("LQG1", "LQG2", "PID"):
             try:
-                _, _, state = c.request("POST", f"/api/v1/controllers/{ctrl[k]}/activate", {})
+                _, _, state = c.request("POST", f"/api/v1/controllers/{ctrl_live[k]}/activate", {})
             except ApiError as e:
                 if '"overridable": true' not in str(e):
                     raise
                 c.log(f"{k} needs an override: {e}")
                 reason = f"lab_paper.py: {k} of the paper flow is ISO 14839-3 zone C by design (docs/PAPER_RIG.md)"
-                _, _, state = c.request("POST", f"/api/v1/controllers/{ctrl[k]}/activate",
+                _, _, state = c.request("POST", f"/api/v1/controllers/{ctrl_live[k]}/activate",
                                         {"override": {"reason": reason}})
             c.log(f"activated {k}: rig {state.get('lifecycle')}, active {state.get('active_controller')}")
             c.check_rig(f"after activating {k}")

@@ -293,7 +293,7 @@ Response activation_response(const json& job, LiveRig& rig) {
                           checks.at("detail").get<std::string>(), "",
                           {{"reason", checks.at("reason")},
                            {"decision", checks.at("decision")},
-                           {"overridable", needs_override},
+                           {"overridable", checks.value("overridable", needs_override)},
                            {"checks", c},
                            {"activation_id", job.at("id")}});
 }

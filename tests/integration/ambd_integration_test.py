@@ -225,8 +225,8 @@ class RunsOverWebSocket(unittest.TestCase):
             st, _, c = op("GET", "/api/v1/controllers/%d" % cid)
             self.assertEqual((st, c["run_id"]), (200, run))
             st, _, rig = op("POST", "/api/v1/controllers/%d/activate" % cid)
-            if st == 409 and rig.get("overridable"):  # issue 12: zone C needs an operator override
-                self.assertEqual(rig["reason"], "iso14839_zone_C", rig)
+            if st == 409 and rig.get("overridable"):  # issue 12: judged on the running rig; override with a reason
+                self.assertIn(rig["reason"], ("iso14839_zone_C", "iso14839_zone_D"), rig)
                 st, _, rig = op("POST", "/api/v1/controllers/%d/activate" % cid,
                                 {"override": {"reason": "integration test: LQG2 zone C"}})
             self.assertEqual(st, 200, rig)

@@ -235,7 +235,13 @@ TEST(Router, LiveRigRunsAreOneAtATimeRecordKeepsSamplesAndAbortWorks) {
   EXPECT_EQ(private_rig.status, 202) << private_rig.body;
   EXPECT_EQ(d.call("POST", "/api/v1/rig/commands", R"({"command":"levitate"})").status, 409);
   EXPECT_EQ(d.call_json("GET", "/api/v1/rig").at("run_id"), id);
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  // Until six 50 ms chunks are committed (~0.3 s of rig time; on a loaded
+  // machine a fixed 0.4 s sleep saw only 27 samples).
+  for (int i = 0; i < 500; ++i) {
+    const auto pts = d.call_json("GET", "/api/v1/runs/" + std::to_string(id) + "/points?limit=500");
+    if (pts.at("items").size() >= 6) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   auto ab = d.call("POST", "/api/v1/runs/" + std::to_string(id) + "/abort");
   EXPECT_EQ(ab.status, 202);
   EXPECT_EQ(json::parse(ab.body).at("state"), "aborted");

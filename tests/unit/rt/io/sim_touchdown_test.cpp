@@ -57,8 +57,7 @@ struct Trace {
 };
 
 // `ticks` from tick k0, with the PD (control) or zero current, at 2000 rpm.
-Trace run(SimBackend& b, std::int64_t& k, int ticks, bool control) {
-  Pd pd;
+Trace run(SimBackend& b, std::int64_t& k, int ticks, bool control, Pd pd = Pd()) {
   Trace r;
   loop::SensorFrame f;
   for (int i = 0; i < ticks; ++i, ++k) {
@@ -108,9 +107,10 @@ TEST(SimTouchdown, CatchingAllocatesNothing) {
   SimBackend b(config(0.3e-3));
   std::int64_t k = 0;
   run(b, k, 2000, true);
+  const Pd pd;  // assembles the FEM model (allocates): before the counter
   ASSERT_TRUE(test::counting_allocator_installed());
   test::AllocationCounter count;
-  run(b, k, 20000, false);
+  run(b, k, 20000, false, pd);  // diverges, is caught, rests
   EXPECT_EQ(count.allocations(), 0u);
   EXPECT_GE(b.landings(), 1u);
 }
