@@ -52,6 +52,17 @@ endforeach()
 add_test(NAME layering.core_has_no_json_or_net COMMAND ${CMAKE_COMMAND}
   -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 
+# Style: no function over 120 lines and no file over 600 in rt/ and daemon/
+# (tests, schemas and vendored code excepted). Report-only: it prints the
+# offenders and passes; AMB_STYLE_STRICT=1 in the environment makes it fail.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME style.function_and_file_length
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/style/function_and_file_length.py
+            ${PROJECT_SOURCE_DIR})
+  set_tests_properties(style.function_and_file_length PROPERTIES LABELS style)
+endif()
+
 # ---------------------------------------------------------------------------
 # ambd (daemon/): handler unit tests without sockets, integration tests against
 # a real ambd on a loopback port, the kill -9 crash-safety loop, and the fuzz
