@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "rt/core/units.hpp"
+
 namespace amb {
 
 using Mat = Eigen::MatrixXd;
@@ -20,8 +22,6 @@ using Vec = Eigen::VectorXd;
 using CMat = Eigen::MatrixXcd;
 using CVec = Eigen::VectorXcd;
 using cdouble = std::complex<double>;
-
-constexpr double kPi = 3.14159265358979323846;
 
 /// Continuous-time LTI system  x' = A x + B u,  y = C x + D u.
 struct StateSpace {

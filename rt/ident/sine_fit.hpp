@@ -23,6 +23,8 @@
 #include <complex>
 #include <cstdint>
 
+#include "rt/core/units.hpp"
+
 namespace amb::ident {
 
 template <int Channels>
@@ -35,7 +37,7 @@ class SineFit {
   /// all channels and records that are compared).
   void add(std::int64_t n, const std::array<double, Channels>& x) noexcept {
     const double cycles = f_ * ts_ * static_cast<double>(n);
-    add_phase(2.0 * 3.14159265358979323846 * (cycles - std::floor(cycles)), x);
+    add_phase(2.0 * kPi * (cycles - std::floor(cycles)), x);
   }
 
   /// Sample at a given phase of the reference (the rotor angle of a

@@ -11,7 +11,7 @@ AmbLinearisation linearise(const MagnetGeometry& m) {
   if (!(m.pole_area_m2 > 0)) throw ConfigError("/pole_area_m2", "must be > 0");
   if (!(m.nominal_gap_m > 0)) throw ConfigError("/nominal_gap_m", "must be > 0");
   if (!(m.bias_current_a > 0)) throw ConfigError("/bias_current_a", "must be > 0");
-  if (!(m.pole_half_angle_rad >= 0 && m.pole_half_angle_rad < 0.5 * 3.14159265358979323846))
+  if (!(m.pole_half_angle_rad >= 0 && m.pole_half_angle_rad < 0.5 * kPi))
     throw ConfigError("/pole_half_angle_rad", "must be in [0, pi/2)");
   AmbLinearisation lin;
   const double n = static_cast<double>(m.turns);

@@ -18,11 +18,12 @@
 // centre. The nonlinear law is used by the CVODE plant (rt/plant).
 #pragma once
 
+#include "rt/core/units.hpp"
 #include "rt/model/rotor.hpp"
 
 namespace amb::model {
 
-constexpr double kMu0 = 4.0e-7 * 3.14159265358979323846;  // H/m
+constexpr double kMu0 = 4.0e-7 * kPi;  // H/m
 
 struct AmbLinearisation {
   double k_force_n_m2_a2 = 0.0;  ///< k of f = k i^2 / g^2 for one magnet

@@ -21,7 +21,6 @@ const char* to_string(Whirl w) {
 
 namespace {
 
-constexpr double kRpmToRad = 2.0 * kPi / 60.0;
 
 Whirl classify(const FemModel& m, const CVec& shape) {
   double num = 0, den = 0;
@@ -150,13 +149,13 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
   std::vector<std::vector<Whirl>> whirls(nb);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (size_t s = 0; s < ns; ++s) {
-    double w = speeds_rpm[s] * kRpmToRad;
+    double w = rpm_to_rad_s(speeds_rpm[s]);
     // At standstill forward and backward whirl are degenerate and the solver
     // returns an arbitrary basis of each pair, which the MAC tracking cannot
     // follow. Evaluate the first point a hair above zero instead (1e-6 of
     // the next speed): the pair splits into its whirl shapes while the
     // frequencies move by a relative ~1e-8.
-    if (s == 0 && w == 0.0 && ns > 1) w = 1e-6 * speeds_rpm[1] * kRpmToRad;
+    if (s == 0 && w == 0.0 && ns > 1) w = rpm_to_rad_s(1e-6 * speeds_rpm[1]);
     auto all = modes_at(w);
     std::sort(all.begin(), all.end(), [](const DampedMode& a, const DampedMode& c) {
       return a.damped_freq_hz < c.damped_freq_hz;
@@ -255,7 +254,7 @@ UnbalanceResponse unbalance_response(const FemModel& m, Boundary b, const std::v
   const Mat K = m.K(b), C = m.C(b);
   const cdouble I(0.0, 1.0);
   for (double rpm : speeds_rpm) {
-    const double w = rpm * kRpmToRad;
+    const double w = rpm_to_rad_s(rpm);
     const CMat Z = (K - w * w * m.M).cast<cdouble>() + I * w * (C + w * m.G).cast<cdouble>();
     CVec F = CVec::Zero(m.n_dof());
     for (const auto& u : unb) {

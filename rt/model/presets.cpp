@@ -1,5 +1,7 @@
 #include "rt/model/presets.hpp"
 
+#include "rt/core/units.hpp"
+
 namespace amb::model {
 
 RotorDescription paper_rig_nominal() {
@@ -12,8 +14,8 @@ RotorDescription paper_rig_nominal() {
   // Disk: a steel wheel 75 mm x 12 mm on the 10 mm shaft; mass and inertias
   // given explicitly (from that geometry) so that updating can fit them.
   {
-    const double D = 0.075, di = 0.010, h = 0.012, pi = 3.14159265358979323846;
-    const double m = 7850.0 * pi / 4.0 * (D * D - di * di) * h;
+    const double D = 0.075, di = 0.010, h = 0.012;
+    const double m = 7850.0 * kPi / 4.0 * (D * D - di * di) * h;
     Disk d;
     d.name = "disk";
     d.position_m = 0.300;
@@ -40,7 +42,7 @@ RotorDescription paper_rig_nominal() {
   MagnetGeometry mg;
   mg.turns = 150;
   mg.pole_area_m2 = 1.2e-4;
-  mg.pole_half_angle_rad = 22.5 * 3.14159265358979323846 / 180.0;
+  mg.pole_half_angle_rad = 22.5 * kPi / 180.0;
   mg.nominal_gap_m = 0.4e-3;
   mg.bias_current_a = 1.0;
   Amb a1;

@@ -11,8 +11,6 @@ namespace amb::plant {
 
 namespace {
 
-constexpr double kRpmToRadS = 2.0 * kPi / 60.0;
-
 // exp(h A) by similarity scaling: D A D^-1 with D = diag(d) brings the
 // position rows of a modal system (entries ~ w^2) and the velocity rows
 // (entries ~ 1) to a common size ~ w, so scaling-and-squaring works on a
@@ -156,8 +154,8 @@ void LinearPlant::configure(const ModalSystem& sys, const PlantOptions& o) {
     d(j) = std::max(std::sqrt(std::abs(sys.K(j, j) / sys.M(j, j))), std::max(1.0, 1e-6 * wmax));
 
   const double f = o.input_delay_fraction;
-  const double w_max = o.max_speed_rpm * kRpmToRadS;
-  grid_step_rad_s_ = o.speed_resolution_rpm * kRpmToRadS;
+  const double w_max = rpm_to_rad_s(o.max_speed_rpm);
+  grid_step_rad_s_ = rpm_to_rad_s(o.speed_resolution_rpm);
   n_grid_ = static_cast<int>(std::ceil(w_max / grid_step_rad_s_ - 1e-9)) + 1;
   if (n_grid_ < 1) n_grid_ = 1;
   const size_t block = static_cast<size_t>(N) * static_cast<size_t>(n_col_);

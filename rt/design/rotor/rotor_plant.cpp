@@ -10,7 +10,7 @@
 namespace amb::design::rotor {
 
 namespace {
-constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
 
 void finite_positive(double v, const char* field) {
   if (!(v > 0) || !std::isfinite(v)) throw ConfigError(field, "must be a finite number > 0");

@@ -91,7 +91,7 @@ json run_model_command(const std::string& cmd, const json& req) {
       und.push_back(pm.omega_rad_s(j) / (2 * kPi));
     out["undamped_planar_hz"] = und;
     out["bending_hz"] = bending_frequencies_hz(m, b, count);
-    out["modes"] = modes_to_json(m, damped_modes(m, b, rpm * 2 * kPi / 60, 2 * count), req.value("shapes", false));
+    out["modes"] = modes_to_json(m, damped_modes(m, b, rpm_to_rad_s(rpm), 2 * count), req.value("shapes", false));
     return out;
   }
   if (cmd == "campbell") {

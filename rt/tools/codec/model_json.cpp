@@ -12,7 +12,7 @@ using namespace amb::model;
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kDeg = kPi / 180.0;
 
 template <class T>
 void get(const json& j, const char* key, T& out) {
@@ -339,7 +339,7 @@ json to_json(const UnbalanceResponse& u, const std::vector<std::string>& names) 
       major.push_back(row[k].major_m);
       ax.push_back(std::abs(row[k].x));
       ay.push_back(std::abs(row[k].y));
-      phase.push_back(std::arg(row[k].x) * 180.0 / 3.14159265358979323846);
+      phase.push_back(std::arg(row[k].x) * 180.0 / kPi);
     }
     j["planes"].push_back({{"name", k < names.size() ? names[k] : "node" + std::to_string(u.nodes[k])},
                            {"node", u.nodes[k]}, {"orbit_major_m", major}, {"amplitude_x_m", ax},

@@ -114,7 +114,7 @@ json run_rig(const json& req, const std::atomic<bool>* stop) {
   io::SimBackendConfig sc = paper_rig_sim_config(rotor, req.value("noise_rms_m", 0.0), req.value("seed", 1u));
   sc.engine = req.value("engine", std::string("linear")) == "nonlinear" ? io::SimBackendConfig::Engine::kNonlinear
                                                                          : io::SimBackendConfig::Engine::kLinear;
-  const double speed_rad_s = req.value("speed_rpm", 0.0) * 2 * kPi / 60;
+  const double speed_rad_s = rpm_to_rad_s(req.value("speed_rpm", 0.0));
   if (req.value("unbalance_kg_m", 0.0) > 0) {
     const auto m = model::assemble(rotor);
     if (m.disk_nodes.empty()) throw ConfigError("/unbalance_kg_m", "the rotor has no disk to put it on");

@@ -30,7 +30,7 @@ TEST(LoopExcitation, SineIsAddedOnItsChannelOnlyWhileLevitatedAndOnlyInItsWindow
   rig.send(c);
   for (std::int64_t k = 20; k < 60; ++k) {
     const auto f = rig.tick();
-    const double expected = k < 50 ? 0.3 * std::sin(2 * M_PI * 123.0 * static_cast<double>(k - 10) * 1e-4) : 0.0;
+    const double expected = k < 50 ? 0.3 * std::sin(2 * kPi * 123.0 * static_cast<double>(k - 10) * 1e-4) : 0.0;
     EXPECT_NEAR(f.excitation_A, expected, 1e-12) << k;
   }
 }

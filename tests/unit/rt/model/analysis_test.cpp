@@ -39,7 +39,7 @@
 namespace amb::model {
 namespace {
 
-constexpr double kRadToRpm = 60.0 / (2.0 * kPi);
+constexpr double kRadToRpm = rad_s_to_rpm(1.0);  // rpm per rad/s, for the checks below
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
@@ -176,7 +176,7 @@ void check_campbell(const CampbellResult& res, const DiskRotor& dr, const char* 
   EXPECT_EQ(fw.whirl, Whirl::Forward) << to_string(fw.whirl);
   EXPECT_EQ(bw.whirl, Whirl::Backward) << to_string(bw.whirl);
   for (size_t s = 0; s < rpm.size(); ++s) {
-    const double omega = rpm[s] / kRadToRpm;
+    const double omega = rpm_to_rad_s(rpm[s]);
     EXPECT_LT(rel(fw.freq_hz[s] * 2 * kPi, dr.w_forward(omega)), kGyroTol) << rpm[s];
     EXPECT_LT(rel(bw.freq_hz[s] * 2 * kPi, dr.w_backward(omega)), kGyroTol) << rpm[s];
   }
@@ -186,8 +186,8 @@ void check_campbell(const CampbellResult& res, const DiskRotor& dr, const char* 
   // rpm (interpolation error |g''| dW^2/8 / |g'| ~ 0.05 rpm for the 100 rpm
   // grid, 1e-5 relative). The forward tilt never crosses (Ip > Id).
   ASSERT_EQ(res.critical_speeds.size(), 3u);
-  const double n_trans = dr.w_trans() * kRadToRpm;
-  const double n_back = std::sqrt(dr.kr / (dr.Id + dr.Ip)) * kRadToRpm;
+  const double n_trans = rad_s_to_rpm(dr.w_trans());
+  const double n_back = rad_s_to_rpm(std::sqrt(dr.kr / (dr.Id + dr.Ip)));
   EXPECT_LT(rel(res.critical_speeds[0].speed_rpm, n_trans), kGyroTol);
   EXPECT_LT(rel(res.critical_speeds[1].speed_rpm, n_trans), kGyroTol);
   EXPECT_LT(rel(res.critical_speeds[2].speed_rpm, n_back), kGyroTol);
@@ -324,7 +324,7 @@ TEST_F(Jeffcott, ResponseMatchesTheClosedFormAndIsAForwardCircle) {
                                       {node});
   ASSERT_EQ(res.response.size(), rpm.size());
   for (size_t s = 0; s < rpm.size(); ++s) {
-    const double w = rpm[s] / kRadToRpm;
+    const double w = rpm_to_rad_s(rpm[s]);
     const auto& o = res.response[s][0];
     const auto X = exact(w);
     EXPECT_LT(std::abs(o.x - X), 1e-6 * std::abs(X)) << rpm[s];

@@ -65,7 +65,7 @@ template <class Engine>
 RigRun run_rig(Engine& p, int ticks, double rpm) {
   DiscretePd pd = DiscretePd::paper_rig();
   PlantInput in;
-  in.speed_start_rad_s = in.speed_end_rad_s = rpm * 2 * kPi / 60;
+  in.speed_start_rad_s = in.speed_end_rad_s = rpm_to_rad_s(rpm);
   PlantOutput out;
   RigRun r;
   for (int k = 0; k < ticks; ++k) {

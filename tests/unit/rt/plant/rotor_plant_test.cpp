@@ -38,8 +38,6 @@ using test_support::DiscretePd;
 using test_support::fit_phasor;
 using test_support::paper_fem;
 
-constexpr double kRpm = 2 * kPi / 60;
-
 struct Orbit {
   cdouble x, y;
 };
@@ -56,7 +54,7 @@ std::array<Orbit, 3> time_domain_unbalance(double cutoff_hz, double rpm, const m
   LinearPlant p;
   p.configure(rotor_modal_system(paper_fem(), cutoff_hz, true), opt);
   DiscretePd pd = DiscretePd::paper_rig(opt.ts_s);
-  const double w = rpm * kRpm;
+  const double w = rpm_to_rad_s(rpm);
   const int n_settle = static_cast<int>(settle_s / opt.ts_s), n_fit = static_cast<int>(fit_s / opt.ts_s);
   PlantInput in;
   in.speed_start_rad_s = in.speed_end_rad_s = w;
@@ -81,7 +79,7 @@ std::array<Orbit, 3> time_domain_unbalance(double cutoff_hz, double rpm, const m
 std::array<Orbit, 3> frequency_domain_unbalance(double rpm, const model::Unbalance& u) {
   model::FemModel fem = paper_fem();
   const DiscretePd pd = DiscretePd::paper_rig();
-  const double w = rpm * kRpm, T = pd.ts;
+  const double w = rpm_to_rad_s(rpm), T = pd.ts;
   const cdouble h0 = (1.0 - std::exp(cdouble(0, -w * T))) / cdouble(0, w * T);
   for (size_t a = 0; a < 2; ++a) {
     const cdouble kc = fem.amb_ki_n_a[a] * pd.response(w) * h0;
@@ -166,7 +164,7 @@ TEST(RotorLinearPlant, RaisingTheCutoffTo4kHzChangesNothingBelow721Hz) {
   for (double rpm : {0.0, 6000.0}) {
     double worst = 0, worst_f = 0;
     for (double f = 0.9; f <= 721.0; f += 0.9 * 8) {
-      const CMat g2 = p2.current_to_sensor_frf(f, rpm * kRpm), g4 = p4.current_to_sensor_frf(f, rpm * kRpm);
+      const CMat g2 = p2.current_to_sensor_frf(f, rpm_to_rad_s(rpm)), g4 = p4.current_to_sensor_frf(f, rpm_to_rad_s(rpm));
       const double e = (g2 - g4).norm() / g4.norm();
       if (e > worst) {
         worst = e;
@@ -197,7 +195,7 @@ TEST(RotorLinearPlant, SpeedTableErrorAtAnOffGridSpeed) {
     std::mt19937_64 rng(7);
     std::normal_distribution<double> noise(0.0, 0.05);
     PlantInput in;
-    in.speed_start_rad_s = in.speed_end_rad_s = rpm * kRpm;
+    in.speed_start_rad_s = in.speed_end_rad_s = rpm_to_rad_s(rpm);
     PlantOutput out;
     std::vector<double> y;
     for (int k = 0; k < 5000; ++k) {
