@@ -25,14 +25,14 @@ BENCHMARK(BM_Assemble)->Unit(benchmark::kMillisecond);
 void BM_PlanarModes(benchmark::State& st) {
   const auto m = fifty_element_rotor();
   st.counters["elements"] = static_cast<double>(m.elements.size());
-  for (auto _ : st) benchmark::DoNotOptimize(amb::model::planar_modes(m, amb::model::Boundary::Supported));
+  for (auto _ : st) benchmark::DoNotOptimize(amb::model::planar_modes(m, amb::model::Boundary::kSupported));
 }
 BENCHMARK(BM_PlanarModes)->Unit(benchmark::kMillisecond);
 
 void BM_DampedModesFull(benchmark::State& st) {
   const auto m = fifty_element_rotor();
   for (auto _ : st)
-    benchmark::DoNotOptimize(amb::model::damped_modes(m, amb::model::Boundary::Supported, 500.0, 16));
+    benchmark::DoNotOptimize(amb::model::damped_modes(m, amb::model::Boundary::kSupported, 500.0, 16));
 }
 BENCHMARK(BM_DampedModesFull)->Unit(benchmark::kMillisecond);
 
@@ -43,8 +43,8 @@ void BM_ModalPlusCampbell101(benchmark::State& st) {
   for (int k = 0; k < 101; ++k) speeds[static_cast<size_t>(k)] = 100.0 * k;
   const int basis = static_cast<int>(st.range(0));
   for (auto _ : st) {
-    benchmark::DoNotOptimize(amb::model::planar_modes(m, amb::model::Boundary::Supported));
-    benchmark::DoNotOptimize(amb::model::campbell(m, amb::model::Boundary::Supported, speeds, 8, basis));
+    benchmark::DoNotOptimize(amb::model::planar_modes(m, amb::model::Boundary::kSupported));
+    benchmark::DoNotOptimize(amb::model::campbell(m, amb::model::Boundary::kSupported, speeds, 8, basis));
   }
   st.counters["basis_modes_per_plane"] = basis;
 }

@@ -36,7 +36,7 @@ struct Bench {
       const auto m = model::assemble(model::paper_rig());
       const auto l = design::rotor::paper_rig_loop();
       design::rotor::RotorLqgOptions o;
-      o.preset = design::rotor::LqgPreset::Lqg1;
+      o.preset = design::rotor::LqgPreset::kLqg1;
       const auto d = design::rotor::design_rotor_lqg(design::rotor::plane_plant(m, l), f.pid, o, l);
       f.kind = "pid+lqg";
       f.state_space = d.lqg.controller_discrete;

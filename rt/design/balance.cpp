@@ -70,12 +70,12 @@ Vec hankel_singular_values(const DiscreteStateSpace& sys) {
 
 std::pair<double, double> hinf_norm(const StateSpace& sys) {
   check_sys(sys);
-  const auto r = slicot::ab13dd(slicot::Time::Continuous, sys.A, sys.B, sys.C, sys.D, 1e-10);
+  const auto r = slicot::ab13dd(slicot::Time::kContinuous, sys.A, sys.B, sys.C, sys.D, 1e-10);
   return {r.norm, r.peak_freq_rad};
 }
 
 std::pair<double, double> hinf_norm(const DiscreteStateSpace& sys) {
-  const auto r = slicot::ab13dd(slicot::Time::Discrete, sys.A, sys.B, sys.C, sys.D, 1e-10);
+  const auto r = slicot::ab13dd(slicot::Time::kDiscrete, sys.A, sys.B, sys.C, sys.D, 1e-10);
   return {r.norm, sys.ts_s > 0 ? r.peak_freq_rad / sys.ts_s : r.peak_freq_rad};
 }
 
@@ -84,10 +84,10 @@ ReductionResult reduce(const StateSpace& sys, Eigen::Index order, ReductionMetho
   const auto n = sys.A.rows();
   if (order < 0 || order > n) throw ConfigError("/order", "must be in [0, n]");
   const int ord = static_cast<int>(order);
-  const auto red = method == ReductionMethod::SingularPerturbation
-                       ? slicot::ab09bd(slicot::Time::Continuous, sys.A, sys.B, sys.C, sys.D, ord,
+  const auto red = method == ReductionMethod::kSingularPerturbation
+                       ? slicot::ab09bd(slicot::Time::kContinuous, sys.A, sys.B, sys.C, sys.D, ord,
                                         /*equilibrate=*/true)
-                       : slicot::ab09ad(slicot::Time::Continuous, sys.A, sys.B, sys.C, sys.D, ord,
+                       : slicot::ab09ad(slicot::Time::kContinuous, sys.A, sys.B, sys.C, sys.D, ord,
                                         /*equilibrate=*/true);
   ReductionResult out;
   out.sys.A = red.A;

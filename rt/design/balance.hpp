@@ -44,8 +44,8 @@ Vec hankel_singular_values(const StateSpace& sys);
 Vec hankel_singular_values(const DiscreteStateSpace& sys);
 
 enum class ReductionMethod {
-  SingularPerturbation,  ///< AB09BD, DC gain preserved (continuous: G(0) = Gr(0))
-  Truncation,            ///< AB09AD, plain balanced truncation (D preserved, G(inf) = Gr(inf))
+  kSingularPerturbation,  ///< AB09BD, DC gain preserved (continuous: G(0) = Gr(0))
+  kTruncation,            ///< AB09AD, plain balanced truncation (D preserved, G(inf) = Gr(inf))
 };
 
 /// Reduced model and its quality.
@@ -63,7 +63,7 @@ struct ReductionResult {
 /// discarded. Throws ConfigError("/order") if out of range, NumericError if A
 /// is not stable.
 ReductionResult reduce(const StateSpace& sys, Eigen::Index order,
-                       ReductionMethod method = ReductionMethod::SingularPerturbation);
+                       ReductionMethod method = ReductionMethod::kSingularPerturbation);
 
 /// H-infinity norm (peak of sigma_max over frequency) of a stable system via
 /// AB13DD, returning {norm, frequency [rad/s]}.

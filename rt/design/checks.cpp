@@ -49,7 +49,7 @@ GridData grid_data(const LoopFr& fr, const Vec& w) {
 }
 
 cdouble loop_gain(const CMat& Pz, const CMat& Kz, Eigen::Index i, LoopBreak br) {
-  const CMat L = br == LoopBreak::PlantInput ? CMat(Kz * Pz) : CMat(Pz * Kz);
+  const CMat L = br == LoopBreak::kPlantInput ? CMat(Kz * Pz) : CMat(Pz * Kz);
   const auto m = L.rows();
   CMat E = CMat::Identity(m, m);
   E(i, i) = 0;
@@ -155,7 +155,7 @@ std::vector<LoopMargin> margins_impl(const DiscreteStateSpace& plant, const Loop
                                      const GridData& gd, const CheckOptions& opts) {
   const Vec& w = gd.w;
   const auto& data = gd.pk;
-  const auto nl = opts.loop_break == LoopBreak::PlantInput ? plant.B.cols() : plant.C.rows();
+  const auto nl = opts.loop_break == LoopBreak::kPlantInput ? plant.B.cols() : plant.C.rows();
   std::vector<LoopMargin> out;
   for (Eigen::Index i = 0; i < nl; ++i) {
     LoopMargin m;

@@ -48,12 +48,12 @@ struct StabilityReport {
   CVec unstable_poles;  ///< poles with |z| >= 1
 };
 
-enum class LoopBreak { PlantInput, PlantOutput };
+enum class LoopBreak { kPlantInput, kPlantOutput };
 
 struct CheckOptions {
   Eigen::Index n_grid = 1000;  ///< log-spaced grid points up to Nyquist
   double w_min_rad_s = 0;      ///< lowest grid frequency; 0 -> 1e-5 * pi / ts
-  LoopBreak loop_break = LoopBreak::PlantInput;
+  LoopBreak loop_break = LoopBreak::kPlantInput;
 };
 
 /// Margins of one loop (others closed). Frequencies in rad/s.

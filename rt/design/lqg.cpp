@@ -173,7 +173,7 @@ LqgResult design_lqg(const StateSpace& plant, const LqgSpec& spec) {
 
   // 7. discretisation
   out.controller_discrete =
-      spec.discretization == ControllerDiscretization::Tustin
+      spec.discretization == ControllerDiscretization::kTustin
           ? c2d_tustin(out.controller_reduced, spec.ts_s, spec.prewarp_rad_s)
           : c2d_zoh(out.controller_reduced, spec.ts_s);
   return out;

@@ -45,7 +45,7 @@
 
 namespace amb::design {
 
-enum class ControllerDiscretization { Tustin, Zoh };
+enum class ControllerDiscretization { kTustin, kZoh };
 
 /// LQG design parameters (field names are the JSON pointers in errors).
 struct LqgSpec {
@@ -64,9 +64,9 @@ struct LqgSpec {
   double gn_scale = 0.7;        ///< "/gn_scale"
   Mat re;                       ///< "/re": ny x ny measurement noise covariance, > 0
   Eigen::Index reduced_order = 6;  ///< "/reduced_order": 0 or >= n means no reduction
-  ReductionMethod reduction = ReductionMethod::SingularPerturbation;
+  ReductionMethod reduction = ReductionMethod::kSingularPerturbation;
   double ts_s = 1e-4;           ///< "/ts_s": controller sample time [s]
-  ControllerDiscretization discretization = ControllerDiscretization::Tustin;
+  ControllerDiscretization discretization = ControllerDiscretization::kTustin;
   double prewarp_rad_s = 0.0;   ///< "/prewarp_rad_s": Tustin prewarp (0 = none)
 };
 

@@ -25,7 +25,7 @@ LyapunovResult solve(slicot::Time time, const Mat& A, const Mat& Q) {
   LyapunovResult out;
   out.X = d.asDiagonal() * Xs * d.asDiagonal();
   out.X = detail::symmetrized(out.X);
-  if (time == slicot::Time::Continuous) {
+  if (time == slicot::Time::kContinuous) {
     const Mat AX = A * out.X;
     const Mat res = AX + AX.transpose() + Q;
     const double den = 2 * AX.norm() + Q.norm();
@@ -60,7 +60,7 @@ GramianResult gram(slicot::Time time, const Mat& A, const Mat& B, const Mat& C) 
   g.Wo = g.Lo * g.Lo.transpose();
   const Mat BB = B * B.transpose();
   const Mat CC = C.transpose() * C;
-  if (time == slicot::Time::Continuous) {
+  if (time == slicot::Time::kContinuous) {
     const Mat AW = A * g.Wc;
     const Mat WA = g.Wo * A;
     g.residual_c = (AW + AW.transpose() + BB).norm() / std::max(2 * AW.norm() + BB.norm(), 1e-300);
@@ -78,14 +78,14 @@ GramianResult gram(slicot::Time time, const Mat& A, const Mat& B, const Mat& C) 
 
 }  // namespace
 
-LyapunovResult lyap(const Mat& A, const Mat& Q) { return solve(slicot::Time::Continuous, A, Q); }
-LyapunovResult dlyap(const Mat& A, const Mat& Q) { return solve(slicot::Time::Discrete, A, Q); }
+LyapunovResult lyap(const Mat& A, const Mat& Q) { return solve(slicot::Time::kContinuous, A, Q); }
+LyapunovResult dlyap(const Mat& A, const Mat& Q) { return solve(slicot::Time::kDiscrete, A, Q); }
 
 GramianResult gramians(const StateSpace& sys) {
-  return gram(slicot::Time::Continuous, sys.A, sys.B, sys.C);
+  return gram(slicot::Time::kContinuous, sys.A, sys.B, sys.C);
 }
 GramianResult gramians(const DiscreteStateSpace& sys) {
-  return gram(slicot::Time::Discrete, sys.A, sys.B, sys.C);
+  return gram(slicot::Time::kDiscrete, sys.A, sys.B, sys.C);
 }
 
 }  // namespace amb::design

@@ -33,7 +33,7 @@ void validate(const PidAxis& p, const std::string& pre) {
   if (p.ts_s <= 0) throw ConfigError(field(pre, "/ts_s"), "must be > 0");
   if (p.output_limit <= 0) throw ConfigError(field(pre, "/output_limit"), "must be > 0");
   if (p.derivative_cutoff_hz <= 0) throw ConfigError(field(pre, "/derivative_cutoff_hz"), "must be > 0");
-  if (p.derivative == DerivativeDiscretization::Tustin &&
+  if (p.derivative == DerivativeDiscretization::kTustin &&
       p.derivative_cutoff_hz >= 0.5 / p.ts_s) {
     throw ConfigError(field(pre, "/derivative_cutoff_hz"), "must be below the Nyquist frequency");
   }
@@ -44,7 +44,7 @@ DiscreteStateSpace pid_realization(const PidAxis& p) {
   const double T = p.ts_s;
   const double wf = 2 * kPi * p.derivative_cutoff_hz;
   double alpha = 0, beta = 0;
-  if (p.derivative == DerivativeDiscretization::BackwardEuler) {
+  if (p.derivative == DerivativeDiscretization::kBackwardEuler) {
     alpha = 1.0 / (1.0 + T * wf);
     beta = wf / (1.0 + T * wf);
   } else {

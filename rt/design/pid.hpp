@@ -32,7 +32,7 @@
 
 namespace amb::design {
 
-enum class DerivativeDiscretization { BackwardEuler, Tustin };
+enum class DerivativeDiscretization { kBackwardEuler, kTustin };
 
 /// PID design data for one axis. Units: e in the sensor unit (m), u in the
 /// actuator unit (A): kp [A/m], ki [A/(m s)], kd [A s/m].
@@ -43,7 +43,7 @@ struct PidAxis {
   double derivative_cutoff_hz = 1000;  ///< first-order low-pass on the derivative
   double output_limit = 1;             ///< |u| <= output_limit (not in the LTI model)
   double ts_s = 1e-4;                  ///< sample time [s]
-  DerivativeDiscretization derivative = DerivativeDiscretization::Tustin;
+  DerivativeDiscretization derivative = DerivativeDiscretization::kTustin;
 };
 
 /// Throws ConfigError(prefix + "/kp" | "/ki" | "/kd" | "/derivative_cutoff_hz" |

@@ -73,7 +73,7 @@ namespace {
 //                                 Ac' E Ac - E + Res(X) = 0.
 RiccatiResult solve_riccati(slicot::Time time, const Mat& A, const Mat& B, const Mat& Q, const Mat& R,
                             const Mat& N_in) {
-  const bool continuous = time == slicot::Time::Continuous;
+  const bool continuous = time == slicot::Time::kContinuous;
   const Mat N = check_args(A, B, Q, R, N_in).N;
   const Vec d = slicot::tb01id(A, B, detail::sqrt_factor(Q));
   const Vec di = d.cwiseInverse();
@@ -118,11 +118,11 @@ RiccatiResult solve_riccati(slicot::Time time, const Mat& A, const Mat& B, const
 }  // namespace
 
 RiccatiResult care(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N_in) {
-  return solve_riccati(slicot::Time::Continuous, A, B, Q, R, N_in);
+  return solve_riccati(slicot::Time::kContinuous, A, B, Q, R, N_in);
 }
 
 RiccatiResult dare(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const Mat& N_in) {
-  return solve_riccati(slicot::Time::Discrete, A, B, Q, R, N_in);
+  return solve_riccati(slicot::Time::kDiscrete, A, B, Q, R, N_in);
 }
 
 }  // namespace amb::design

@@ -14,7 +14,7 @@ namespace {
 
 constexpr std::size_t k1 = 1;  // hidden CHARACTER*1 length
 
-char dico_of(Time t) { return t == Time::Continuous ? 'C' : 'D'; }
+char dico_of(Time t) { return t == Time::kContinuous ? 'C' : 'D'; }
 
 int as_int(Eigen::Index v) {
   if (v > std::numeric_limits<int>::max() / 64) throw NumericError("SLICOT: dimension too large");
@@ -117,7 +117,7 @@ Mat sb03md(Time time, const Mat& A, const Mat& C, bool transpose_a) {
   }
   if (info == n + 1) {
     fail("SB03MD", info,
-         time == Time::Continuous
+         time == Time::kContinuous
              ? "A and -A' have common or very close eigenvalues (singular Lyapunov equation)"
              : "A has almost reciprocal eigenvalues (singular Stein equation)");
   }
@@ -161,7 +161,7 @@ Mat sb03od(Time time, const Mat& A, const Mat& B, bool transpose) {
            "the Lyapunov equation is nearly singular: A is only just stable (convergent)");
     case 2:
       fail("SB03OD", info,
-           time == Time::Continuous ? "A is not stable (an eigenvalue has Re >= 0)"
+           time == Time::kContinuous ? "A is not stable (an eigenvalue has Re >= 0)"
                                     : "A is not convergent (an eigenvalue has |z| >= 1)");
     case 6: fail("SB03OD", info, "DGEES failed to converge");
     default: fail("SB03OD", info, "unexpected INFO");
@@ -211,7 +211,7 @@ ReductionOutput reduce_impl(const char* routine, bool spa, Time time, const Mat&
     case 1: fail(routine, info, "the reduction of A to the real Schur form failed");
     case 2:
       fail(routine, info,
-           time == Time::Continuous ? "the state matrix A is not stable"
+           time == Time::kContinuous ? "the state matrix A is not stable"
                                     : "the state matrix A is not convergent");
     case 3: fail(routine, info, "the computation of the Hankel singular values failed");
     default: fail(routine, info, "unknown INFO");

@@ -78,7 +78,7 @@ void tb01id_(const char* job, const int* n, const int* m, const int* p, double* 
 namespace amb::design::slicot {
 
 /// Continuous or discrete time, SLICOT's DICO argument.
-enum class Time { Continuous, Discrete };
+enum class Time { kContinuous, kDiscrete };
 
 /// SB02OD result: the stabilising Riccati solution and the closed-loop spectrum.
 struct Sb02odResult {

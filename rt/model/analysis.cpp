@@ -11,10 +11,10 @@ namespace amb::model {
 
 const char* to_string(Whirl w) {
   switch (w) {
-    case Whirl::Forward: return "forward";
-    case Whirl::Backward: return "backward";
-    case Whirl::Mixed: return "mixed";
-    case Whirl::None: return "none";
+    case Whirl::kForward: return "forward";
+    case Whirl::kBackward: return "backward";
+    case Whirl::kMixed: return "mixed";
+    case Whirl::kNone: return "none";
   }
   return "none";
 }
@@ -29,9 +29,9 @@ Whirl classify(const FemModel& m, const CVec& shape) {
     num += 2.0 * std::imag(X * std::conj(Y));
     den += std::norm(X) + std::norm(Y);
   }
-  if (den <= 0) return Whirl::Mixed;
+  if (den <= 0) return Whirl::kMixed;
   const double d = num / den;
-  return d > 0.05 ? Whirl::Forward : (d < -0.05 ? Whirl::Backward : Whirl::Mixed);
+  return d > 0.05 ? Whirl::kForward : (d < -0.05 ? Whirl::kBackward : Whirl::kMixed);
 }
 
 // Modes of M q'' + D q' + K q = 0 given in a basis T (q = T r). Shapes are
@@ -126,7 +126,7 @@ DampedMode make_mode(const FemModel& m, cdouble l, CVec s) {
   s.cwiseAbs().maxCoeff(&imax);
   if (std::abs(s(imax)) > 0) s /= s(imax);
   d.shape = std::move(s);
-  d.whirl = d.eigenvalue.imag() == 0.0 ? Whirl::None : classify(m, d.shape);
+  d.whirl = d.eigenvalue.imag() == 0.0 ? Whirl::kNone : classify(m, d.shape);
   return d;
 }
 
@@ -198,12 +198,12 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
   for (size_t k = 0; k < nb; ++k) {
     int f = 0, bw = 0;
     for (Whirl x : whirls[k]) {
-      f += x == Whirl::Forward;
-      bw += x == Whirl::Backward;
+      f += x == Whirl::kForward;
+      bw += x == Whirl::kBackward;
     }
     const int n = static_cast<int>(whirls[k].size());
     auto& br = res.branches[k];
-    br.whirl = n == 0 ? Whirl::Mixed : (2 * f > n ? Whirl::Forward : (2 * bw > n ? Whirl::Backward : Whirl::Mixed));
+    br.whirl = n == 0 ? Whirl::kMixed : (2 * f > n ? Whirl::kForward : (2 * bw > n ? Whirl::kBackward : Whirl::kMixed));
     for (size_t s = 1; s < ns; ++s) {
       const double g0 = br.freq_hz[s - 1] - speeds_rpm[s - 1] / 60.0;
       const double g1 = br.freq_hz[s] - speeds_rpm[s] / 60.0;

@@ -38,7 +38,7 @@
 
 namespace amb::model {
 
-enum class Whirl { Forward, Backward, Mixed, None };
+enum class Whirl { kForward, kBackward, kMixed, kNone };
 const char* to_string(Whirl w);
 
 struct DampedMode {
@@ -46,7 +46,7 @@ struct DampedMode {
   double damped_freq_hz = 0;  ///< |Im lambda| / 2 pi
   double natural_freq_hz = 0; ///< |lambda| / 2 pi
   double zeta = 0;            ///< -Re lambda / |lambda|  (negative: unstable)
-  Whirl whirl = Whirl::None;
+  Whirl whirl = Whirl::kNone;
   CVec shape;                 ///< displacement part, n_dof, max entry 1
 };
 
@@ -59,14 +59,14 @@ std::vector<DampedMode> damped_modes(const FemModel& model, Boundary b, double o
 struct CampbellBranch {
   std::vector<double> freq_hz;  ///< damped frequency at each speed
   std::vector<double> zeta;
-  Whirl whirl = Whirl::None;    ///< dominant classification over speeds > 0
+  Whirl whirl = Whirl::kNone;    ///< dominant classification over speeds > 0
 };
 
 struct CriticalSpeed {
   int branch = 0;
   double speed_rpm = 0;
   double freq_hz = 0;
-  Whirl whirl = Whirl::None;
+  Whirl whirl = Whirl::kNone;
 };
 
 struct CampbellResult {

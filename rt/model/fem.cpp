@@ -55,18 +55,18 @@ int FemModel::node_at(double z, const std::string& field) const {
 
 Mat FemModel::K(Boundary b) const {
   switch (b) {
-    case Boundary::FreeFree: return K_struct;
-    case Boundary::Supported: return K_struct + K_support + K_amb_equivalent;
-    case Boundary::AmbLevitated: return K_struct + K_support + K_amb;
+    case Boundary::kFreeFree: return K_struct;
+    case Boundary::kSupported: return K_struct + K_support + K_amb_equivalent;
+    case Boundary::kAmbLevitated: return K_struct + K_support + K_amb;
   }
   return K_struct;
 }
 
 Mat FemModel::C(Boundary b) const {
   switch (b) {
-    case Boundary::FreeFree: return C_struct;
-    case Boundary::Supported: return C_struct + C_support + C_amb_equivalent;
-    case Boundary::AmbLevitated: return C_struct + C_support;
+    case Boundary::kFreeFree: return C_struct;
+    case Boundary::kSupported: return C_struct + C_support + C_amb_equivalent;
+    case Boundary::kAmbLevitated: return C_struct + C_support;
   }
   return C_struct;
 }
@@ -261,10 +261,10 @@ FemModel assemble(const RotorDescription& r) {
   }
 
   // Structural damping (on the free-free structure).
-  if (r.damping.kind == Damping::Kind::Rayleigh) {
+  if (r.damping.kind == Damping::Kind::kRayleigh) {
     m.C_struct = r.damping.alpha_1_s * m.M + r.damping.beta_s * m.K_struct;
-  } else if (r.damping.kind == Damping::Kind::Modal && r.damping.modal_zeta > 0) {
-    const auto modes = planar_modes(m, Boundary::FreeFree);
+  } else if (r.damping.kind == Damping::Kind::kModal && r.damping.modal_zeta > 0) {
+    const auto modes = planar_modes(m, Boundary::kFreeFree);
     const int np = 2 * n;
     Mat Cp = Mat::Zero(np, np);
     const Mat Mp = m.M.topLeftCorner(np, np);

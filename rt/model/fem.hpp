@@ -39,10 +39,10 @@ namespace amb::model {
 
 /// What is attached to the rotor when the matrices are combined.
 enum class Boundary {
-  FreeFree,      ///< the bare rotor (impulse test hanging on strings)
-  Supported,     ///< + coupling + linear bearings + AMBs as their equivalent bearings
-  AmbLevitated,  ///< + coupling + linear bearings + AMB open-loop stiffness -kx
-                 ///<   (the plant a controller must stabilise)
+  kFreeFree,      ///< the bare rotor (impulse test hanging on strings)
+  kSupported,     ///< + coupling + linear bearings + AMBs as their equivalent bearings
+  kAmbLevitated,  ///< + coupling + linear bearings + AMB open-loop stiffness -kx
+                  ///<   (the plant a controller must stabilise)
 };
 
 /// 4x4 per-plane element matrices for DOFs [w1, t1, w2, t2].

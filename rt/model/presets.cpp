@@ -62,7 +62,7 @@ RotorDescription paper_rig_nominal() {
   a2.sensor_position_m = 0.455;
   r.ambs = {a1, a2};
   r.monitor_planes = {{"amb1", 0.110}, {"disk", 0.300}, {"amb2", 0.490}};
-  r.damping.kind = Damping::Kind::Modal;
+  r.damping.kind = Damping::Kind::kModal;
   r.damping.modal_zeta = 0.005;
   return r;
 }

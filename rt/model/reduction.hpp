@@ -33,7 +33,7 @@ struct PlaneModelOptions {
   double rigid_zeta = 0.0;       ///< damping ratio of the (unstable) rigid modes
   double flexible_zeta = 0.005;  ///< modal damping ratio of the bending modes
   std::vector<int> force_nodes;  ///< extra force-disturbance inputs (nodes)
-  Boundary boundary = Boundary::AmbLevitated;
+  Boundary boundary = Boundary::kAmbLevitated;
 };
 
 struct PlaneModel {

@@ -136,11 +136,11 @@ void validate(const RotorDescription& r) {
   }
   for (size_t i = 0; i < r.monitor_planes.size(); ++i)
     on_shaft(r.monitor_planes[i].position_m, L, idx("monitor_planes", i) + "/position_m");
-  if (r.damping.kind == Damping::Kind::Rayleigh) {
+  if (r.damping.kind == Damping::Kind::kRayleigh) {
     non_negative(r.damping.alpha_1_s, "/damping/alpha_1_s");
     non_negative(r.damping.beta_s, "/damping/beta_s");
   }
-  if (r.damping.kind == Damping::Kind::Modal && !(r.damping.modal_zeta >= 0 && r.damping.modal_zeta < 1))
+  if (r.damping.kind == Damping::Kind::kModal && !(r.damping.modal_zeta >= 0 && r.damping.modal_zeta < 1))
     throw ConfigError("/damping/modal_zeta", "must be in [0, 1)");
 }
 

@@ -115,7 +115,7 @@ struct Amb {
   double max_current_a = 2.0;  ///< amplifier limit (control current)
   /// The controlled AMB seen as a linear bearing (an AMB under PD control
   /// behaves as a spring and damper, paper section 3): net stiffness (the
-  /// controller's minus kx) and damping, used by Boundary::Supported, where
+  /// controller's minus kx) and damping, used by Boundary::kSupported, where
   /// the AMB open-loop stiffness is not added separately. 0 = none.
   double equivalent_stiffness_n_m = 0.0;
   double equivalent_damping_ns_m = 0.0;
@@ -133,7 +133,7 @@ struct MonitorPlane {
 /// `modal_zeta` (rigid-body modes none). Used for the full FEM model; the
 /// reduced model of rt/model/reduction.hpp takes its own modal ratios.
 struct Damping {
-  enum class Kind { None, Rayleigh, Modal } kind = Kind::None;
+  enum class Kind { kNone, kRayleigh, kModal } kind = Kind::kNone;
   double alpha_1_s = 0.0;
   double beta_s = 0.0;
   double modal_zeta = 0.0;

@@ -91,7 +91,7 @@ double& parameter_ref(RotorDescription& r, const std::string& path, const std::s
 
 std::vector<double> bending_frequencies_hz(const FemModel& m, Boundary b, int count) {
   const auto pm = planar_modes(m, b);
-  const int skip = b == Boundary::FreeFree ? 2 : 0;
+  const int skip = b == Boundary::kFreeFree ? 2 : 0;
   std::vector<double> f;
   for (Eigen::Index j = skip; j < pm.omega_rad_s.size() && static_cast<int>(f.size()) < count; ++j)
     f.push_back(std::abs(pm.omega_rad_s(j)) / (2 * kPi));

@@ -63,6 +63,6 @@ std::vector<double> bending_frequencies_hz(const FemModel& model, Boundary b, in
 
 UpdateResult update_model(const RotorDescription& rotor, const std::vector<UpdateParameter>& parameters,
                           const std::vector<MeasuredFrequency>& measured,
-                          Boundary b = Boundary::FreeFree);
+                          Boundary b = Boundary::kFreeFree);
 
 }  // namespace amb::model

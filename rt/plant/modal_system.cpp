@@ -59,9 +59,9 @@ ModalSystem rotor_modal_system(const model::FemModel& fem, double cutoff_hz, boo
     throw ConfigError("/ambs", "the plant needs exactly two AMBs (bearing A and B)");
   if (fem.monitor_nodes.size() > 3) throw ConfigError("/monitor_planes", "at most 3 monitored planes");
 
-  const Mat K_full = with_kx ? fem.K(model::Boundary::AmbLevitated)
+  const Mat K_full = with_kx ? fem.K(model::Boundary::kAmbLevitated)
                              : Mat(fem.K_struct + fem.K_support);
-  const Mat C_full = fem.C(model::Boundary::AmbLevitated);  // structure + supports, no AMB terms
+  const Mat C_full = fem.C(model::Boundary::kAmbLevitated);  // structure + supports, no AMB terms
   const int np = 2 * fem.n_nodes();
   const double w_cut = 2.0 * kPi * cutoff_hz;
 

@@ -22,7 +22,7 @@
 // are projected with T, so gyroscopic coupling between the planes is kept at
 // every speed. Two variants differ only in the stiffness that defines the
 // basis and the projected K:
-//   - with_open_loop_stiffness = true:  K = K(Boundary::AmbLevitated), i.e. the
+//   - with_open_loop_stiffness = true:  K = K(Boundary::kAmbLevitated), i.e. the
 //     structure, the supports and the AMB open-loop stiffness -kx. The linear
 //     engine adds the actuator force ki i on top (paper Eq. 2).
 //   - with_open_loop_stiffness = false: K = K_struct + K_support only; the

@@ -10,12 +10,12 @@
 namespace amb::design::rotor {
 
 LqgPreset lqg_preset_from_string(const std::string& s, const std::string& field) {
-  if (s == "LQG1" || s == "lqg1") return LqgPreset::Lqg1;
-  if (s == "LQG2" || s == "lqg2") return LqgPreset::Lqg2;
+  if (s == "LQG1" || s == "lqg1") return LqgPreset::kLqg1;
+  if (s == "LQG2" || s == "lqg2") return LqgPreset::kLqg2;
   throw ConfigError(field, "unknown LQG preset '" + s + "' (LQG1, LQG2)");
 }
 
-const char* to_string(LqgPreset p) { return p == LqgPreset::Lqg1 ? "LQG1" : "LQG2"; }
+const char* to_string(LqgPreset p) { return p == LqgPreset::kLqg1 ? "LQG1" : "LQG2"; }
 
 RotorLqgDesign design_rotor_lqg(const PlanePlant& plant, const std::vector<PidAxis>& pid,
                                 const RotorLqgOptions& o, const DigitalLoop& loop) {
@@ -32,7 +32,7 @@ RotorLqgDesign design_rotor_lqg(const PlanePlant& plant, const std::vector<PidAx
   scaled.C *= o.output_scale;
   scaled.D *= o.output_scale;
   if (o.plant_order > 0 && o.plant_order < n) {
-    d.design_plant = reduce(scaled, o.plant_order, ReductionMethod::SingularPerturbation).sys;
+    d.design_plant = reduce(scaled, o.plant_order, ReductionMethod::kSingularPerturbation).sys;
   } else {
     d.design_plant = scaled;
   }
@@ -54,7 +54,7 @@ RotorLqgDesign design_rotor_lqg(const PlanePlant& plant, const std::vector<PidAx
     const Eigen::Index size = modal.block_size[static_cast<size_t>(b)];
     double v = o.q_rest;
     if (b == d.resonance_blocks[0]) v = o.q_first;
-    if (o.preset == LqgPreset::Lqg2)
+    if (o.preset == LqgPreset::kLqg2)
       for (size_t k = 1; k < 3 && k < d.resonance_blocks.size(); ++k)
         if (b == d.resonance_blocks[k]) v = o.q_second;
     spec.q_mod.push_back(block(v, size));
@@ -66,7 +66,7 @@ RotorLqgDesign design_rotor_lqg(const PlanePlant& plant, const std::vector<PidAx
   spec.gn_scale = o.gn_scale;
   spec.reduced_order = o.reduced_order;
   spec.ts_s = loop.ts_s;
-  spec.discretization = ControllerDiscretization::Tustin;
+  spec.discretization = ControllerDiscretization::kTustin;
   d.lqg = design_lqg(d.design_plant, spec);
   // Back to metres at the controller input (v = K(s) * (scale * y)).
   for (auto* c : {&d.lqg.controller_full, &d.lqg.controller_reduced}) {

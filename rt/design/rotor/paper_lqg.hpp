@@ -41,12 +41,12 @@
 
 namespace amb::design::rotor {
 
-enum class LqgPreset { Lqg1, Lqg2 };
+enum class LqgPreset { kLqg1, kLqg2 };
 LqgPreset lqg_preset_from_string(const std::string& s, const std::string& field);
 const char* to_string(LqgPreset p);
 
 struct RotorLqgOptions {
-  LqgPreset preset = LqgPreset::Lqg1;
+  LqgPreset preset = LqgPreset::kLqg1;
   double q_first = 150.0, q_second = 50.0, q_rest = 0.2;  ///< Table 2
   double r = 0.1, qe_scale = 150.0, re = 0.05, gn_scale = 0.7;
   Eigen::Index plant_order = 20;   ///< states of the design plant (0: keep all)

@@ -164,7 +164,7 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& m, const Digit
   const Eigen::Index na = static_cast<Eigen::Index>(m.amb_actuator_nodes.size());
   if (static_cast<Eigen::Index>(pid.size()) != na)
     throw ConfigError("/pid", "needs one PID per AMB (" + std::to_string(na) + ")");
-  const auto b = model::Boundary::AmbLevitated;
+  const auto b = model::Boundary::kAmbLevitated;
   const Mat T = model::pseudo_modal_basis(m, b, basis_modes);
   const Eigen::Index nb = T.cols();
   const Mat Mr = T.transpose() * m.M * T;
@@ -220,7 +220,7 @@ std::vector<PidAxis> paper_rig_pid() {
   p.derivative_cutoff_hz = 2000.0;
   p.output_limit = 2.0;
   p.ts_s = 1e-4;
-  p.derivative = DerivativeDiscretization::Tustin;
+  p.derivative = DerivativeDiscretization::kTustin;
   return {p, p};
 }
 

@@ -71,7 +71,7 @@ std::vector<PidAxis> pid_of(const json& j, double ts, const std::string& field, 
     p.output_limit = j[i].value("output_limit", 2.0);
     p.ts_s = ts;
     // Tustin derivative filter, as the RT PID runs it (rig_command maps it).
-    p.derivative = DerivativeDiscretization::Tustin;
+    p.derivative = DerivativeDiscretization::kTustin;
     try {
       validate(p);
     } catch (const ConfigError& e) {
@@ -253,7 +253,7 @@ json run_design_command(const std::string& cmd, const json& req) {
       spec.reduced_order = req.value("reduced_order", 6);
       spec.ts_s = req.value("ts_s", 1e-4);
       if (req.value("reduction", std::string("singular-perturbation")) == "truncation")
-        spec.reduction = ReductionMethod::Truncation;
+        spec.reduction = ReductionMethod::kTruncation;
       const auto r = design_lqg(plant, spec);
       ControllerFile c;
       c.name = "LQG";

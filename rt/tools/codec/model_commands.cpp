@@ -78,7 +78,7 @@ json run_model_command(const std::string& cmd, const json& req) {
   json out;
   out["model"] = model_summary(m);
   if (cmd == "modes") {
-    const Boundary b = boundary_of(req, Boundary::FreeFree);
+    const Boundary b = boundary_of(req, Boundary::kFreeFree);
     const double rpm = req.value("speed_rpm", 0.0);
     const int count = req.value("count", 10);
     out["boundary"] = to_string(b);
@@ -95,14 +95,14 @@ json run_model_command(const std::string& cmd, const json& req) {
     return out;
   }
   if (cmd == "campbell") {
-    const Boundary b = boundary_of(req, Boundary::Supported);
+    const Boundary b = boundary_of(req, Boundary::kSupported);
     const auto c = campbell(m, b, request_speeds(req), req.value("branches", 8), req.value("basis_modes", 24));
     out["boundary"] = to_string(b);
     out["campbell"] = to_json(c);
     return out;
   }
   if (cmd == "unbalance") {
-    const Boundary b = boundary_of(req, Boundary::Supported);
+    const Boundary b = boundary_of(req, Boundary::kSupported);
     if (!req.contains("unbalance")) throw ConfigError("/unbalance", "required for the unbalance command");
     std::vector<Unbalance> unb;
     const auto& ju = req.at("unbalance");
@@ -141,7 +141,7 @@ json run_model_command(const std::string& cmd, const json& req) {
     return out;
   }
   if (cmd == "update") {
-    const Boundary b = boundary_of(req, Boundary::FreeFree);
+    const Boundary b = boundary_of(req, Boundary::kFreeFree);
     std::vector<UpdateParameter> params;
     std::vector<MeasuredFrequency> meas;
     if (req.contains("parameters")) {
@@ -166,7 +166,7 @@ json run_model_command(const std::string& cmd, const json& req) {
   }
   if (cmd == "reduce") {
     PlaneModelOptions o;
-    o.boundary = boundary_of(req, Boundary::AmbLevitated);
+    o.boundary = boundary_of(req, Boundary::kAmbLevitated);
     o.n_modes = req.value("n_modes", 10);
     o.flexible_zeta = req.value("flexible_zeta", o.flexible_zeta);
     o.rigid_zeta = req.value("rigid_zeta", o.rigid_zeta);

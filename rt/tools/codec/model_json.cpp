@@ -126,9 +126,9 @@ RotorDescription rotor_from_json(const json& j, const std::string& prefix) {
   if (j.contains("damping")) {
     const auto& d = j.at("damping");
     const auto kind = d.at("kind").get<std::string>();
-    r.damping.kind = kind == "rayleigh" ? Damping::Kind::Rayleigh
-                     : kind == "modal"  ? Damping::Kind::Modal
-                                        : Damping::Kind::None;
+    r.damping.kind = kind == "rayleigh" ? Damping::Kind::kRayleigh
+                     : kind == "modal"  ? Damping::Kind::kModal
+                                        : Damping::Kind::kNone;
     get(d, "alpha_1_s", r.damping.alpha_1_s);
     get(d, "beta_s", r.damping.beta_s);
     get(d, "modal_zeta", r.damping.modal_zeta);
@@ -209,17 +209,17 @@ json to_json(const RotorDescription& r) {
 }
 
 Boundary boundary_from_string(const std::string& s, const std::string& field) {
-  if (s == "free-free") return Boundary::FreeFree;
-  if (s == "supported") return Boundary::Supported;
-  if (s == "amb-levitated") return Boundary::AmbLevitated;
+  if (s == "free-free") return Boundary::kFreeFree;
+  if (s == "supported") return Boundary::kSupported;
+  if (s == "amb-levitated") return Boundary::kAmbLevitated;
   throw ConfigError(field, "unknown boundary '" + s + "' (free-free, supported, amb-levitated)");
 }
 
 const char* to_string(Boundary b) {
   switch (b) {
-    case Boundary::FreeFree: return "free-free";
-    case Boundary::Supported: return "supported";
-    case Boundary::AmbLevitated: return "amb-levitated";
+    case Boundary::kFreeFree: return "free-free";
+    case Boundary::kSupported: return "supported";
+    case Boundary::kAmbLevitated: return "amb-levitated";
   }
   return "free-free";
 }

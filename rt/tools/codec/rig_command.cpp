@@ -55,7 +55,7 @@ control::PidConfig rt_pid(const std::vector<design::PidAxis>& pid, double ts) {
     a.derivative_cutoff_hz = p.derivative_cutoff_hz;
     a.u_min_A = -p.output_limit;
     a.u_max_A = p.output_limit;
-    a.tustin_derivative = p.derivative == design::DerivativeDiscretization::Tustin;
+    a.tustin_derivative = p.derivative == design::DerivativeDiscretization::kTustin;
   }
   return c;
 }

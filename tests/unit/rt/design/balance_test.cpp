@@ -43,7 +43,7 @@ TEST(Balance, FirstOrderHinfNorm) {
 
 TEST(Reduce, SpaKeepsDcGainAndMeetsBound) {
   const auto sys = testing::random_stable(14, 2, 2, 51);
-  const auto r = reduce(sys, 5, ReductionMethod::SingularPerturbation);
+  const auto r = reduce(sys, 5, ReductionMethod::kSingularPerturbation);
   ASSERT_EQ(r.sys.A.rows(), 5);
   const Mat G0 = sys.D - sys.C * sys.A.partialPivLu().solve(sys.B);
   const Mat Gr0 = r.sys.D - r.sys.C * r.sys.A.partialPivLu().solve(r.sys.B);
@@ -57,7 +57,7 @@ TEST(Reduce, SpaKeepsDcGainAndMeetsBound) {
 
 TEST(Reduce, TruncationMeetsBound) {
   const auto sys = testing::random_stable(14, 2, 2, 61);
-  const auto r = reduce(sys, 6, ReductionMethod::Truncation);
+  const auto r = reduce(sys, 6, ReductionMethod::kTruncation);
   ASSERT_EQ(r.sys.A.rows(), 6);
   EXPECT_LE(r.hinf_error, r.error_bound * (1 + 1e-8));
   EXPECT_GE(r.hinf_error, r.hsv(6) * (1 - 1e-8));

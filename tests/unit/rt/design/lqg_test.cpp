@@ -102,8 +102,8 @@ TEST(Lqg, ReducedControllerKeepsDcGainAndBound) {
 
 TEST(Lqg, TruncationOptionAndNoReduction) {
   auto spec = table2_spec();
-  spec.reduction = ReductionMethod::Truncation;
-  spec.discretization = ControllerDiscretization::Zoh;
+  spec.reduction = ReductionMethod::kTruncation;
+  spec.discretization = ControllerDiscretization::kZoh;
   const auto r = design_lqg(stable_plant(), spec);
   EXPECT_EQ(r.controller_reduced.A.rows(), 6);
   EXPECT_LE(r.hinf_error, r.error_bound * (1 + 1e-8));

@@ -12,16 +12,16 @@ namespace amb::design {
 namespace {
 
 TEST(Pid, RealizationMatchesDifferenceEquations) {
-  for (auto disc : {DerivativeDiscretization::BackwardEuler, DerivativeDiscretization::Tustin}) {
+  for (auto disc : {DerivativeDiscretization::kBackwardEuler, DerivativeDiscretization::kTustin}) {
     PidAxis p;
     p.kp = 2.0; p.ki = 30.0; p.kd = 0.01; p.derivative_cutoff_hz = 800; p.ts_s = 1e-4;
     p.derivative = disc;
     const auto s = pid_realization(p);
     ASSERT_EQ(s.A.rows(), 2);
     const double T = p.ts_s, wf = 2 * kPi * p.derivative_cutoff_hz;
-    const double alpha = disc == DerivativeDiscretization::BackwardEuler ? 1 / (1 + T * wf)
+    const double alpha = disc == DerivativeDiscretization::kBackwardEuler ? 1 / (1 + T * wf)
                                                                          : (2 - T * wf) / (2 + T * wf);
-    const double beta = disc == DerivativeDiscretization::BackwardEuler ? wf / (1 + T * wf)
+    const double beta = disc == DerivativeDiscretization::kBackwardEuler ? wf / (1 + T * wf)
                                                                         : 2 * wf / (2 + T * wf);
     // simulate both on a deterministic input
     Vec x = Vec::Zero(2);
@@ -44,7 +44,7 @@ TEST(Pid, TransferFunctionClosedForm) {
   // Backward Euler: C(z) = kp + ki T z/(z-1) + kd wf (z-1)/((1+T wf) z - 1).
   PidAxis p;
   p.kp = 1.5; p.ki = 10; p.kd = 0.002; p.derivative_cutoff_hz = 500; p.ts_s = 2e-4;
-  p.derivative = DerivativeDiscretization::BackwardEuler;
+  p.derivative = DerivativeDiscretization::kBackwardEuler;
   const auto s = pid_realization(p);
   const double T = p.ts_s, wf = 2 * kPi * 500;
   HessenbergEvaluator ev(s.A, s.B, s.C, s.D);

@@ -183,7 +183,7 @@ TEST(AmbInModel, OpenLoopRigidModesAreUnstableWithTheRigidBodyRates) {
   const double mass = rho * kPi / 4 * d * d * L;
   const double Id = mass * L * L / 12 + rho * kPi * std::pow(d, 4) / 64 * L;
   const double w_trans = std::sqrt(2 * kx / mass), w_tilt = std::sqrt(2 * kx * a * a / Id);
-  const auto pm = planar_modes(m, Boundary::AmbLevitated);
+  const auto pm = planar_modes(m, Boundary::kAmbLevitated);
   // planar_modes is sorted by eigenvalue: the tilt (more negative) first,
   // returned as -sqrt(-lambda).
   ASSERT_GT(w_tilt, w_trans);
@@ -191,17 +191,17 @@ TEST(AmbInModel, OpenLoopRigidModesAreUnstableWithTheRigidBodyRates) {
   EXPECT_NEAR(pm.omega_rad_s(1), -w_trans, 1e-3 * w_trans);
   EXPECT_GT(pm.omega_rad_s(2), 0.0);
   // Without the AMB stiffness it is a free-free rotor: two zero modes.
-  const auto ff = planar_modes(m, Boundary::FreeFree);
+  const auto ff = planar_modes(m, Boundary::kFreeFree);
   EXPECT_LT(std::abs(ff.omega_rad_s(1)), 1e-3 * w_trans);
 
   // The first-order form has the real pole pairs +-sqrt(-lambda): the
   // positive ones are the unstable open-loop modes, no whirl, zeta = -1.
-  const auto dm = damped_modes(m, Boundary::AmbLevitated, 0.0);
+  const auto dm = damped_modes(m, Boundary::kAmbLevitated, 0.0);
   int unstable = 0;
   for (const auto& md : dm) {
     if (md.eigenvalue.real() > 0.0 && md.eigenvalue.imag() == 0.0) {
       ++unstable;
-      EXPECT_EQ(md.whirl, Whirl::None);
+      EXPECT_EQ(md.whirl, Whirl::kNone);
       EXPECT_NEAR(md.zeta, -1.0, 1e-9);
       const double r = md.eigenvalue.real();
       EXPECT_TRUE(std::abs(r - w_trans) < 1e-3 * w_trans || std::abs(r - w_tilt) < 1e-3 * w_tilt) << r;

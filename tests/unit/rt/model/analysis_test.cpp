@@ -116,7 +116,7 @@ TEST(GyroscopicDisk, DampedModesTiltWhirlMatchesTheClosedForm) {
   const DiskRotor dr(kGyroDensity);
   const auto model = assemble(dr.r);
   for (double omega : {0.0, 300.0, 1000.0}) {
-    const auto modes = damped_modes(model, Boundary::Supported, omega);
+    const auto modes = damped_modes(model, Boundary::kSupported, omega);
     const auto* f = nearest(modes, dr.w_forward(omega));
     const auto* b = nearest(modes, dr.w_backward(omega));
     ASSERT_TRUE(f && b);
@@ -127,8 +127,8 @@ TEST(GyroscopicDisk, DampedModesTiltWhirlMatchesTheClosedForm) {
     EXPECT_NEAR(f->zeta, 0.0, 1e-6);  // undamped
     if (omega > 0) {
       EXPECT_NE(f, b);
-      EXPECT_EQ(f->whirl, Whirl::Forward) << "Omega " << omega << ": " << to_string(f->whirl);
-      EXPECT_EQ(b->whirl, Whirl::Backward) << "Omega " << omega << ": " << to_string(b->whirl);
+      EXPECT_EQ(f->whirl, Whirl::kForward) << "Omega " << omega << ": " << to_string(f->whirl);
+      EXPECT_EQ(b->whirl, Whirl::kBackward) << "Omega " << omega << ": " << to_string(b->whirl);
     }
   }
   // Forward rises, backward falls with speed (closed form: w_f(1000) = 2181,
@@ -145,7 +145,7 @@ TEST(GyroscopicDisk, DampedModesTranslationPairIsAtTheClosedFormAtEverySpeed) {
   const DiskRotor dr(kGyroDensity);
   const auto model = assemble(dr.r);
   for (double omega : {0.0, 300.0, 1000.0}) {
-    const auto modes = damped_modes(model, Boundary::Supported, omega);
+    const auto modes = damped_modes(model, Boundary::kSupported, omega);
     std::vector<double> near_trans;
     for (const auto& md : modes)
       if (rel(md.damped_freq_hz * 2 * kPi, dr.w_trans()) < 0.05) near_trans.push_back(md.damped_freq_hz * 2 * kPi);
@@ -154,7 +154,7 @@ TEST(GyroscopicDisk, DampedModesTranslationPairIsAtTheClosedFormAtEverySpeed) {
       EXPECT_LT(rel(w, dr.w_trans()), kGyroTol) << "Omega " << omega << ": " << w << " vs " << dr.w_trans();
   }
   // Cross-check with the symmetric (K, M) solver on the same model.
-  EXPECT_LT(rel(planar_modes(model, Boundary::Supported).omega_rad_s(0), dr.w_trans()), kGyroTol);
+  EXPECT_LT(rel(planar_modes(model, Boundary::kSupported).omega_rad_s(0), dr.w_trans()), kGyroTol);
 }
 
 // Checks a Campbell diagram of DiskRotor against the closed form.
@@ -173,8 +173,8 @@ void check_campbell(const CampbellResult& res, const DiskRotor& dr, const char* 
   const bool two_is_forward = b2.freq_hz.back() > b3.freq_hz.back();
   const auto& fw = two_is_forward ? b2 : b3;
   const auto& bw = two_is_forward ? b3 : b2;
-  EXPECT_EQ(fw.whirl, Whirl::Forward) << to_string(fw.whirl);
-  EXPECT_EQ(bw.whirl, Whirl::Backward) << to_string(bw.whirl);
+  EXPECT_EQ(fw.whirl, Whirl::kForward) << to_string(fw.whirl);
+  EXPECT_EQ(bw.whirl, Whirl::kBackward) << to_string(bw.whirl);
   for (size_t s = 0; s < rpm.size(); ++s) {
     const double omega = rpm_to_rad_s(rpm[s]);
     EXPECT_LT(rel(fw.freq_hz[s] * 2 * kPi, dr.w_forward(omega)), kGyroTol) << rpm[s];
@@ -191,7 +191,7 @@ void check_campbell(const CampbellResult& res, const DiskRotor& dr, const char* 
   EXPECT_LT(rel(res.critical_speeds[0].speed_rpm, n_trans), kGyroTol);
   EXPECT_LT(rel(res.critical_speeds[1].speed_rpm, n_trans), kGyroTol);
   EXPECT_LT(rel(res.critical_speeds[2].speed_rpm, n_back), kGyroTol);
-  EXPECT_EQ(res.critical_speeds[2].whirl, Whirl::Backward);
+  EXPECT_EQ(res.critical_speeds[2].whirl, Whirl::kBackward);
   EXPECT_NEAR(res.critical_speeds[2].freq_hz, res.critical_speeds[2].speed_rpm / 60.0, 1e-9);
 }
 
@@ -203,13 +203,13 @@ std::vector<double> campbell_speeds() {
 
 TEST(GyroscopicDisk, PseudoModalCampbellMatchesTheClosedForm) {
   const DiskRotor dr(kGyroDensity);
-  check_campbell(campbell(assemble(dr.r), Boundary::Supported, campbell_speeds(), 4, /*basis_modes=*/3),
+  check_campbell(campbell(assemble(dr.r), Boundary::kSupported, campbell_speeds(), 4, /*basis_modes=*/3),
                  dr, "pseudo-modal, 3 modes per plane");
 }
 
 TEST(GyroscopicDisk, FullModelCampbellMatchesTheClosedForm) {
   const DiskRotor dr(kGyroDensity);
-  check_campbell(campbell(assemble(dr.r), Boundary::Supported, campbell_speeds(), 4, /*basis_modes=*/0),
+  check_campbell(campbell(assemble(dr.r), Boundary::kSupported, campbell_speeds(), 4, /*basis_modes=*/0),
                  dr, "full model");
 }
 
@@ -217,8 +217,8 @@ TEST(GyroscopicDisk, PseudoModalCampbellAgreesWithTheFullModel) {
   const DiskRotor dr(kGyroDensity);
   const auto model = assemble(dr.r);
   const auto rpm = campbell_speeds();
-  const auto full = campbell(model, Boundary::Supported, rpm, 4, /*basis_modes=*/0);
-  const auto pseudo = campbell(model, Boundary::Supported, rpm, 4, /*basis_modes=*/3);
+  const auto full = campbell(model, Boundary::kSupported, rpm, 4, /*basis_modes=*/0);
+  const auto pseudo = campbell(model, Boundary::kSupported, rpm, 4, /*basis_modes=*/3);
   ASSERT_EQ(full.branches.size(), 4u);
   ASSERT_EQ(pseudo.branches.size(), 4u);
   // 1e-5: with a (nearly) massless shaft the exact whirl shapes are the
@@ -236,7 +236,7 @@ TEST(GyroscopicDisk, CampbellRejectsBadSpeedLists) {
   const auto model = assemble(DiskRotor(kGyroDensity).r);
   auto field = [&](const std::vector<double>& rpm, int nb) {
     try {
-      (void)campbell(model, Boundary::Supported, rpm, nb);
+      (void)campbell(model, Boundary::kSupported, rpm, nb);
     } catch (const ConfigError& e) {
       return e.field();
     }
@@ -273,7 +273,7 @@ TEST(DampedModesRobustness, UndampedPinnedShaftOfAFewHundredDofHasOnlyItsPhysica
   b1.position_m = L;
   r.bearings = {b0, b1};
   const auto model = assemble(r);
-  const auto modes = damped_modes(model, Boundary::Supported, 0.0);
+  const auto modes = damped_modes(model, Boundary::kSupported, 0.0);
   double worst_zeta = 0.0;
   for (const auto& md : modes) worst_zeta = std::min(worst_zeta, md.zeta);
   // zeta = -Re/|lambda|; round-off of a sound solver is ~1e-12 here.
@@ -320,7 +320,7 @@ class Jeffcott : public ::testing::Test {
 };
 
 TEST_F(Jeffcott, ResponseMatchesTheClosedFormAndIsAForwardCircle) {
-  const auto res = unbalance_response(model, Boundary::Supported, rpm, {Unbalance{node, kMe, kPhase}},
+  const auto res = unbalance_response(model, Boundary::kSupported, rpm, {Unbalance{node, kMe, kPhase}},
                                       {node});
   ASSERT_EQ(res.response.size(), rpm.size());
   for (size_t s = 0; s < rpm.size(); ++s) {
@@ -343,7 +343,7 @@ TEST_F(Jeffcott, DampedModeHasTheDesignDampingRatio) {
   // lambda = -zeta wn +- i wn sqrt(1 - zeta^2); zeta ~ 1/sqrt(m) moves by
   // 1.5e-5 with the Rayleigh shaft mass. Tolerance 1e-4 relative.
   const DiskRotor d3(kGyroDensity, c);
-  const auto modes = damped_modes(assemble(d3.r), Boundary::Supported, 0.0);
+  const auto modes = damped_modes(assemble(d3.r), Boundary::kSupported, 0.0);
   const double wn = d3.w_trans();
   const auto* md = nearest(modes, wn * std::sqrt(1 - kZeta * kZeta));
   ASSERT_TRUE(md);
@@ -380,7 +380,7 @@ TEST(HalfPowerReference, MatchesAnIndependentBcEvaluation) {
 }
 
 TEST_F(Jeffcott, PeakAmplificationFactorAndSeparationMargin) {
-  const auto res = unbalance_response(model, Boundary::Supported, rpm, {Unbalance{node, kMe, 0.0}}, {node});
+  const auto res = unbalance_response(model, Boundary::kSupported, rpm, {Unbalance{node, kMe, 0.0}}, {node});
   std::vector<double> amp;
   for (const auto& row : res.response) amp.push_back(row[0].major_m);
   const auto peaks = find_peaks(rpm, amp, 3000.0, 5000.0);
@@ -498,7 +498,7 @@ TEST(UnbalanceResponse, BadInputIsNamed) {
   auto field = [&](const std::vector<double>& rpm, const std::vector<Unbalance>& u,
                    const std::vector<int>& nodes) {
     try {
-      (void)unbalance_response(model, Boundary::Supported, rpm, u, nodes);
+      (void)unbalance_response(model, Boundary::kSupported, rpm, u, nodes);
     } catch (const ConfigError& e) {
       return e.field();
     }

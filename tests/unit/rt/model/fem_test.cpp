@@ -124,7 +124,7 @@ TEST(FemEulerBernoulli, NewtonRootsMatchTheTabulatedFreeFreeValues) {
 TEST(FemEulerBernoulli, FreeFreeFirstFourBendingModesWithinHalfPercent) {
   const double L = 1.0, d = 0.01;
   const auto model = assemble(uniform_shaft(L, d, 40, /*shear=*/false, /*rotary=*/false));
-  const auto modes = planar_modes(model, Boundary::FreeFree);
+  const auto modes = planar_modes(model, Boundary::kFreeFree);
   const double w1 = eb_omega(free_free_root(1), L, d);
   // Two rigid-body modes per plane (translation and rotation): w = 0 up to
   // round-off sqrt(eps lambda_max) ~ 1e-2 rad/s, vs w1 = 289 rad/s.
@@ -151,7 +151,7 @@ TEST(FemEulerBernoulli, PinnedPinnedFirstFourModesWithinHalfPercent) {
   const double EI = kE * second_moment(d);
   pin_ends(r, 1e8 * EI / std::pow(L, 3));
   const auto model = assemble(r);
-  const auto modes = planar_modes(model, Boundary::Supported);
+  const auto modes = planar_modes(model, Boundary::kSupported);
   for (int n = 1; n <= 4; ++n) {
     const double expected = eb_omega(n * kPi, L, d);
     EXPECT_LT(rel(modes.omega_rad_s(n - 1), expected), 0.005)
@@ -170,7 +170,7 @@ class ThickBeam : public ::testing::Test {
     auto r = uniform_shaft(L, d, kElements, shear, rotary);
     // Same 1e8 EI/L^3 end springs as above: <= 3.2e-6 frequency error.
     pin_ends(r, 1e8 * kE * second_moment(d) / std::pow(L, 3));
-    return planar_modes(assemble(r), Boundary::Supported);
+    return planar_modes(assemble(r), Boundary::kSupported);
   }
   // Cowper's solid-circle coefficient, the m = 0 case of fem.hpp's formula.
   static double kappa() { return 6.0 * (1.0 + kNu) / (7.0 + 6.0 * kNu); }
@@ -247,7 +247,7 @@ TEST_F(ThickBeam, TimoshenkoElementConvergesToTimoshenkoTheory) {
   for (int ne : {20, 40, 80}) {
     auto r = uniform_shaft(L, d, ne, true, true);
     pin_ends(r, 1e8 * kE * second_moment(d) / std::pow(L, 3));
-    const auto pm = planar_modes(assemble(r), Boundary::Supported);
+    const auto pm = planar_modes(assemble(r), Boundary::kSupported);
     for (int n = 1; n <= 4; ++n)
       err[static_cast<size_t>(n - 1)].push_back(rel(pm.omega_rad_s(n - 1), timoshenko_ss_omega(n, L, d, kappa())));
   }
@@ -267,7 +267,7 @@ TEST(FemConvergence, FreeFreeErrorFallsMonotonicallyWithOrderFour) {
   const std::vector<int> counts{4, 8, 16, 32};
   std::vector<std::vector<double>> err(3);
   for (int ne : counts) {
-    const auto pm = planar_modes(assemble(uniform_shaft(L, d, ne, false, false)), Boundary::FreeFree);
+    const auto pm = planar_modes(assemble(uniform_shaft(L, d, ne, false, false)), Boundary::kFreeFree);
     for (int n = 1; n <= 3; ++n) {
       const double exact = eb_omega(free_free_root(n), L, d);
       const double fem = pm.omega_rad_s(n + 1);
@@ -414,7 +414,7 @@ TEST(FemMatrices, AmbNegativeStiffnessOnlyOnTheActuatorDofs) {
   EXPECT_EQ(B(m.dof_y(a), 1), 50.0);
   EXPECT_EQ(B.cwiseAbs().sum(), 100.0);
   // K(AmbLevitated) = K_struct + K_support + K_amb.
-  EXPECT_LE(max_abs(m.K(Boundary::AmbLevitated) - (m.K_struct + m.K_support + m.K_amb)), 0.0);
+  EXPECT_LE(max_abs(m.K(Boundary::kAmbLevitated) - (m.K_struct + m.K_support + m.K_amb)), 0.0);
 }
 
 TEST(FemMatrices, TotalMassIsTheSumOfThePartsAndTheRigidTranslationMass) {

@@ -13,7 +13,7 @@ using namespace amb::model;
 
 // Issue requirement: within 5% of the impulse test after updating.
 TEST(PaperRig, UpdatedFreeFreeFrequenciesMatchTable1Within5Percent) {
-  const auto f = bending_frequencies_hz(assemble(paper_rig()), Boundary::FreeFree, 4);
+  const auto f = bending_frequencies_hz(assemble(paper_rig()), Boundary::kFreeFree, 4);
   const auto test = paper_impulse_test();
   ASSERT_EQ(f.size(), 4u);
   for (size_t j = 0; j < 4; ++j) EXPECT_NEAR(f[j] / test[j].freq_hz, 1.0, 0.05) << "mode " << j + 1;
@@ -33,7 +33,7 @@ TEST(PaperRig, PresetIsTheResultOfUpdatingTheNominalModel) {
 }
 
 TEST(PaperRig, NominalModelIsMeasurablyOffBeforeUpdating) {
-  const auto f = bending_frequencies_hz(assemble(paper_rig_nominal()), Boundary::FreeFree, 4);
+  const auto f = bending_frequencies_hz(assemble(paper_rig_nominal()), Boundary::kFreeFree, 4);
   double worst = 0;
   const auto test = paper_impulse_test();
   for (size_t j = 0; j < 4; ++j) worst = std::max(worst, std::abs(f[j] / test[j].freq_hz - 1.0));

@@ -15,7 +15,7 @@
 // DOF s and the actuator DOF a:
 //     f_a = -ki C(e^{iWT}) H0(iW) q_s,
 // which we add to the FEM model as K_support(a, s) += Re(.), C_support(a, s)
-// += Im(.) / W, with Boundary::AmbLevitated (which already has -kx at a), and
+// += Im(.) / W, with Boundary::kAmbLevitated (which already has -kx at a), and
 // evaluate with amb::model::unbalance_response (full FEM, no truncation). The
 // remaining differences are the engine's modal truncation at 2 kHz and the
 // phasor fit: the 2 % tolerance is the brief's; the observed error is printed.
@@ -89,7 +89,7 @@ std::array<Orbit, 3> frequency_domain_unbalance(double rpm, const model::Unbalan
     fem.C_support(fem.dof_x(na), fem.dof_x(ns)) += kc.imag() / w;
     fem.C_support(fem.dof_y(na), fem.dof_y(ns)) += kc.imag() / w;
   }
-  const auto r = model::unbalance_response(fem, model::Boundary::AmbLevitated, {rpm}, {u}, fem.monitor_nodes);
+  const auto r = model::unbalance_response(fem, model::Boundary::kAmbLevitated, {rpm}, {u}, fem.monitor_nodes);
   std::array<Orbit, 3> o;
   for (size_t pl = 0; pl < 3; ++pl) o[pl] = {r.response[0][pl].x, r.response[0][pl].y};
   return o;

@@ -48,8 +48,8 @@ void compare(design::DerivativeDiscretization kind) {
   EXPECT_LT(worst, 1e-12);
 }
 
-TEST(RigCommand, RtPidRunsTheDesignedPidTustin) { compare(design::DerivativeDiscretization::Tustin); }
-TEST(RigCommand, RtPidRunsTheDesignedPidBackwardEuler) { compare(design::DerivativeDiscretization::BackwardEuler); }
+TEST(RigCommand, RtPidRunsTheDesignedPidTustin) { compare(design::DerivativeDiscretization::kTustin); }
+TEST(RigCommand, RtPidRunsTheDesignedPidBackwardEuler) { compare(design::DerivativeDiscretization::kBackwardEuler); }
 
 // The state-space part too: the RT parallel controller built from a PID +
 // LQG1 controller file against the design's LTI model of the same file

@@ -20,7 +20,7 @@ struct Rig {
 // controller, stable with the exactly discretised delayed plant.
 TEST(PaperLqg, Lqg1AndLqg2AreStableWithTheDelayedPlant) {
   const Rig rig;
-  for (auto preset : {LqgPreset::Lqg1, LqgPreset::Lqg2}) {
+  for (auto preset : {LqgPreset::kLqg1, LqgPreset::kLqg2}) {
     RotorLqgOptions o;
     o.preset = preset;
     const auto d = design_rotor_lqg(rig.plant, paper_rig_pid(), o, rig.loop);

@@ -118,7 +118,7 @@ TEST(ClosedLoopCampbell, PaperRigShowsThreeCriticalSpeedsWithTheSecondAndThirdCl
   const auto c = closed_loop_campbell(m, paper_rig_loop(), paper_rig_pid(), rpm, 8);
   std::vector<model::CriticalSpeed> fwd;
   for (const auto& s : c.critical_speeds)
-    if (s.whirl == model::Whirl::Forward && s.speed_rpm > 500 && s.speed_rpm < 10000) fwd.push_back(s);
+    if (s.whirl == model::Whirl::kForward && s.speed_rpm > 500 && s.speed_rpm < 10000) fwd.push_back(s);
   ASSERT_EQ(fwd.size(), 3u);
   EXPECT_LT(std::abs(fwd[2].speed_rpm / fwd[1].speed_rpm - 1.0), 0.10);
   const auto& first = c.branches[static_cast<size_t>(fwd[0].branch)];
