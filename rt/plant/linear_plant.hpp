@@ -61,7 +61,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "rt/plant/plant_types.hpp"
+#include "rt/plant/plant_layout.hpp"
 
 namespace amb::plant {
 
@@ -86,8 +86,8 @@ class LinearPlant {
   /// The rig at the current tick time.
   void output(PlantOutput& out) const noexcept;
 
-  [[nodiscard]] int n_states() const noexcept { return n_state_; }
-  [[nodiscard]] int n_modes() const noexcept { return n_; }
+  [[nodiscard]] int n_states() const noexcept { return lay_.n_states; }
+  [[nodiscard]] int n_modes() const noexcept { return lay_.n; }
   [[nodiscard]] int n_grid() const noexcept { return n_grid_; }
   [[nodiscard]] int n_table_columns() const noexcept { return n_col_; }
   [[nodiscard]] double ts_s() const noexcept { return ts_; }
@@ -107,8 +107,22 @@ class LinearPlant {
   [[nodiscard]] DiscreteStateSpace current_to_sensor_model(double speed_rad_s) const;
 
  private:
-  int n_ = 0, nc_ = 0, nm_ = 0, n_state_ = 0, n_col_ = 0, n_grid_ = 0;
-  bool amp_ = false, sens_ = false, split_ = false, unbalance_ = false;
+  struct TickModel;  // the continuous model of one tick (linear_plant.cpp)
+  // configure(), step by step
+  void lay_out_table_columns() noexcept;
+  void build_state_matrices(const ModalSystem& sys, const PlantOptions& o, TickModel& tm);
+  void build_input_matrices(const ModalSystem& sys, const PlantOptions& o, TickModel& tm) const;
+  void store_static_correction(const ModalSystem& sys, const TickModel& tm);
+  void fill_speed_table(const ModalSystem& sys, const PlantOptions& o, const TickModel& tm);
+  void set_up_outputs(const ModalSystem& sys);
+  [[nodiscard]] Vec residual_shape(const ModalSystem& sys, const ForceDisturbance& d) const;
+  /// The one-tick map of the grid speed nearest to speed_rad_s (clamped to
+  /// the table). Throws ConfigError before configure().
+  [[nodiscard]] Eigen::Map<const Mat> nearest_table_entry(double speed_rad_s) const;
+
+  PlantLayout lay_;
+  int n_col_ = 0, n_grid_ = 0;
+  bool unbalance_ = false;
   int col_u_ = 0, col_u_early_ = 0, col_step_ = 0, col_unb_ = 0, col_sine_ = 0;
   double ts_ = 0, grid_step_rad_s_ = 0;
   SpeedLookup lookup_ = SpeedLookup::kLinear;

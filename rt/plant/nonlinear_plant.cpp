@@ -82,8 +82,7 @@ void NonlinearPlant::destroy() noexcept {
 
 void NonlinearPlant::configure(const ModalSystem& sys, const std::vector<model::AmbLinearisation>& magnets,
                                const PlantOptions& o, const NonlinearOptions& nl) {
-  validate(sys);
-  validate(o, sys);
+  const PlantLayout layout = plant_layout(sys, o);
   if (!magnets.empty() && static_cast<int>(magnets.size()) != sys.n_channels())
     throw ConfigError("/magnets", "one magnet law per channel (or none for the linear law)");
   for (size_t c = 0; c < magnets.size(); ++c)
@@ -93,69 +92,62 @@ void NonlinearPlant::configure(const ModalSystem& sys, const std::vector<model::
   destroy();
   sys_ = sys;
   magnets_ = magnets;
-  n_ = sys.n();
-  nc_ = sys.n_channels();
-  nm_ = sys.n_monitored();
-  amp_ = o.amplifier_bandwidth_hz > 0;
-  sens_ = o.sensor_bandwidth_hz > 0;
-  split_ = o.input_delay_fraction > 0;
+  lay_ = layout;
   f_ = o.input_delay_fraction;
   ts_ = o.ts_s;
   wa_ = 2 * kPi * o.amplifier_bandwidth_hz;
   ws_ = 2 * kPi * o.sensor_bandwidth_hz;
-  n_state_ = 2 * n_ + (amp_ ? nc_ : 0) + (sens_ ? nc_ : 0);
+  store_model(sys, o);
+  create_cvode(sys, nl);
+  reset();
+}
 
-  minv_ = sys.M.llt().solve(Mat::Identity(n_, n_));
+// M^-1 applied to everything the right-hand side uses; the switched forces;
+// the work vectors.
+void NonlinearPlant::store_model(const ModalSystem& sys, const PlantOptions& o) {
+  const int n = lay_.n;
+  minv_ = sys.M.llt().solve(Mat::Identity(n, n));
   minv_k_ = minv_ * sys.K;
   minv_c_ = minv_ * sys.C;
   minv_g_ = minv_ * sys.G;
   minv_at_ = minv_ * sys.actuator_disp.transpose();
-  const cdouble I(0, 1);
-  CVec q = CVec::Zero(n_);
-  for (const auto& u : o.unbalance)
-    q += u.mass_eccentricity_kg_m * std::exp(I * u.phase_rad) *
-         (sys.force_x.col(u.node).cast<cdouble>() - I * sys.force_y.col(u.node).cast<cdouble>());
+  const CVec q = unbalance_shape(sys.force_x, sys.force_y, o.unbalance);
   q_re_ = minv_ * q.real();
   q_im_ = minv_ * q.imag();
-  steps_.clear();
-  sines_.clear();
+  split_disturbances(o.disturbances, steps_, sines_);
   step_shapes_.clear();
   sine_shapes_.clear();
-  for (const auto& d : o.disturbances) {
-    const Vec s = minv_ * (d.axis == Axis::kX ? Vec(sys.force_x.col(d.node)) : Vec(sys.force_y.col(d.node)));
-    if (d.kind == ForceDisturbance::Kind::kStep) {
-      steps_.push_back(d);
-      step_shapes_.push_back(s);
-    } else {
-      sines_.push_back(d);
-      sine_shapes_.push_back(s);
-    }
-  }
+  for (const auto& d : steps_) step_shapes_.push_back(minv_ * force_shape(sys.force_x, sys.force_y, d));
+  for (const auto& d : sines_) sine_shapes_.push_back(minv_ * force_shape(sys.force_x, sys.force_y, d));
   if (steps_.size() > kMaxSwitched || sines_.size() > kMaxSwitched)
     throw ConfigError("/disturbances", "at most 8 steps and 8 sines");
-  xa_ = Vec::Zero(nc_);
-  fa_ = Vec::Zero(nc_);
-  gen_ = Vec::Zero(n_);
-  acc_ = Vec::Zero(n_);
-  tmpn_ = Vec::Zero(n_);
-  backup_ = Vec::Zero(n_state_);
+  xa_ = Vec::Zero(lay_.nc);
+  fa_ = Vec::Zero(lay_.nc);
+  gen_ = Vec::Zero(n);
+  acc_ = Vec::Zero(n);
+  tmpn_ = Vec::Zero(n);
+  backup_ = Vec::Zero(lay_.n_states);
+}
 
+// The context, state and tolerance vectors, the BDF/Adams solver with the
+// dense linear solver and the analytic Jacobian, and a warm-up solve.
+void NonlinearPlant::create_cvode(const ModalSystem& sys, const NonlinearOptions& nl) {
+  const int n_state = lay_.n_states, n = lay_.n;
   SUNContext ctx = nullptr;
   check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
   ctx_ = ctx;
-  N_Vector y = N_VNew_Serial(n_state_, ctx);
-  N_Vector at = N_VNew_Serial(n_state_, ctx);
+  N_Vector y = N_VNew_Serial(n_state, ctx);
+  N_Vector at = N_VNew_Serial(n_state, ctx);
   y_ = y;
   abstol_ = at;
   if (y == nullptr || at == nullptr) throw NumericError("NonlinearPlant: N_VNew_Serial failed");
   N_VConst(0.0, y);
-  double wmax = 1.0;
-  for (int j = 0; j < n_; ++j) wmax = std::max(wmax, std::sqrt(std::abs(sys.K(j, j) / sys.M(j, j))));
+  const double wmax = max_modal_frequency_rad_s(sys);
   double* a = N_VGetArrayPointer(at);
-  for (int j = 0; j < n_state_; ++j) a[j] = nl.atol_m;
-  for (int j = n_; j < 2 * n_; ++j) a[j] = nl.atol_m * wmax;
-  if (amp_)
-    for (int j = 2 * n_; j < 2 * n_ + nc_; ++j) a[j] = 1e-12;
+  for (int j = 0; j < n_state; ++j) a[j] = nl.atol_m;
+  for (int j = n; j < 2 * n; ++j) a[j] = nl.atol_m * wmax;
+  if (lay_.amplifier_lag)
+    for (int j = lay_.coil_offset; j < lay_.coil_offset + lay_.nc; ++j) a[j] = 1e-12;
   cvode_ = CVodeCreate(nl.method == NonlinearOptions::Method::kBdf ? CV_BDF : CV_ADAMS, ctx);
   if (cvode_ == nullptr) throw NumericError("NonlinearPlant: CVodeCreate failed");
   check(CVodeInit(cvode_, nl_rhs, 0.0, y), "CVodeInit");
@@ -163,7 +155,7 @@ void NonlinearPlant::configure(const ModalSystem& sys, const std::vector<model::
   check(CVodeSetUserData(cvode_, this), "CVodeSetUserData");
   check(CVodeSetMaxNumSteps(cvode_, nl.max_steps_per_segment), "CVodeSetMaxNumSteps");
   check(CVodeSetMaxHnilWarns(cvode_, -1), "CVodeSetMaxHnilWarns");  // never print from step()
-  SUNMatrix A = SUNDenseMatrix(n_state_, n_state_, ctx);
+  SUNMatrix A = SUNDenseMatrix(n_state, n_state, ctx);
   A_ = A;
   SUNLinearSolver ls = SUNLinSol_Dense(y, A, ctx);
   ls_ = ls;
@@ -172,16 +164,13 @@ void NonlinearPlant::configure(const ModalSystem& sys, const std::vector<model::
   check(CVodeSetJacFn(cvode_, nl_jac), "CVodeSetJacFn");
   // CVODE allocates some work space lazily on its first solve; do that here,
   // with one short integration of the rest state, so step() never allocates.
-  {
-    seg_t0_ = 0;
-    seg_u_.fill(0.0);
-    step_on_.fill(false);
-    sine_on_.fill(false);
-    check(CVodeSetStopTime(cvode_, 1e-3 * ts_), "CVodeSetStopTime");
-    realtype tret = 0;
-    check(CVode(cvode_, 1e-3 * ts_, y, &tret, CV_NORMAL), "CVode (warm-up)");
-  }
-  reset();
+  seg_t0_ = 0;
+  seg_u_.fill(0.0);
+  step_on_.fill(false);
+  sine_on_.fill(false);
+  check(CVodeSetStopTime(cvode_, 1e-3 * ts_), "CVodeSetStopTime");
+  realtype tret = 0;
+  check(CVode(cvode_, 1e-3 * ts_, y, &tret, CV_NORMAL), "CVode (warm-up)");
 }
 
 void NonlinearPlant::reset() noexcept {
@@ -193,11 +182,11 @@ void NonlinearPlant::reset() noexcept {
 }
 
 void NonlinearPlant::set_modal_state(const Vec& r, const Vec& r_dot) {
-  if (r.size() != n_ || r_dot.size() != n_) throw ConfigError("/state", "r and r' must have n_modes entries");
-  Eigen::Map<Vec> y(N_VGetArrayPointer(static_cast<N_Vector>(y_)), n_state_);
+  if (r.size() != lay_.n || r_dot.size() != lay_.n) throw ConfigError("/state", "r and r' must have n_modes entries");
+  Eigen::Map<Vec> y(N_VGetArrayPointer(static_cast<N_Vector>(y_)), lay_.n_states);
   y.setZero();
-  y.head(n_) = r;
-  y.segment(n_, n_) = r_dot;  // lag states zero, as in LinearPlant
+  y.head(lay_.n) = r;
+  y.segment(lay_.n, lay_.n) = r_dot;  // lag states zero, as in LinearPlant
 }
 
 double NonlinearPlant::force(int c, double x, double i) const noexcept {
@@ -206,16 +195,17 @@ double NonlinearPlant::force(int c, double x, double i) const noexcept {
 }
 
 int NonlinearPlant::rhs(double t, const double* yp, double* dp) noexcept {
-  const Eigen::Map<const Vec> y(yp, n_state_);
-  Eigen::Map<Vec> dy(dp, n_state_);
+  const int n = lay_.n, nc = lay_.nc;
+  const Eigen::Map<const Vec> y(yp, lay_.n_states);
+  Eigen::Map<Vec> dy(dp, lay_.n_states);
   const double tau = t - seg_t0_;
   const double omega = seg_w0_ + seg_alpha_ * tau;
   const double theta = seg_theta0_ + seg_w0_ * tau + 0.5 * seg_alpha_ * tau * tau;
-  const auto r = y.head(n_);
-  const auto v = y.segment(n_, n_);
+  const auto r = y.head(n);
+  const auto v = y.segment(n, n);
   xa_.noalias() = sys_.actuator_disp * r;
-  for (int c = 0; c < nc_; ++c) {
-    const double i = amp_ ? y(2 * n_ + c) : seg_u_[static_cast<size_t>(c)];
+  for (int c = 0; c < nc; ++c) {
+    const double i = lay_.amplifier_lag ? y(lay_.coil_offset + c) : seg_u_[static_cast<size_t>(c)];
     fa_(c) = force(c, xa_(c), i);
   }
   acc_.noalias() = minv_at_ * fa_;
@@ -233,31 +223,32 @@ int NonlinearPlant::rhs(double t, const double* yp, double* dp) noexcept {
     if (sine_on_[j])
       acc_ += (sines_[j].amplitude_n * std::cos(2 * kPi * sines_[j].frequency_hz * t + sines_[j].phase_rad)) *
               sine_shapes_[j];
-  dy.head(n_) = v;
-  dy.segment(n_, n_) = acc_;
-  int off = 2 * n_;
-  if (amp_) {
-    for (int c = 0; c < nc_; ++c) dy(off + c) = wa_ * (seg_u_[static_cast<size_t>(c)] - y(off + c));
-    off += nc_;
+  dy.head(n) = v;
+  dy.segment(n, n) = acc_;
+  int off = lay_.coil_offset;
+  if (lay_.amplifier_lag) {
+    for (int c = 0; c < nc; ++c) dy(off + c) = wa_ * (seg_u_[static_cast<size_t>(c)] - y(off + c));
+    off += nc;
   }
-  if (sens_) {
+  if (lay_.sensor_lag) {
     xa_.noalias() = sys_.sensor_disp * r;
-    for (int c = 0; c < nc_; ++c) dy(off + c) = ws_ * (xa_(c) - y(off + c));
+    for (int c = 0; c < nc; ++c) dy(off + c) = ws_ * (xa_(c) - y(off + c));
   }
   return dy.allFinite() ? 0 : 1;  // 1: recoverable, CVODE retries with a smaller step
 }
 
 int NonlinearPlant::jacobian(double t, const double* yp, double* Jp) noexcept {
-  const Eigen::Map<const Vec> y(yp, n_state_);
-  Eigen::Map<Mat> J(Jp, n_state_, n_state_);
+  const int n = lay_.n, nc = lay_.nc;
+  const Eigen::Map<const Vec> y(yp, lay_.n_states);
+  Eigen::Map<Mat> J(Jp, lay_.n_states, lay_.n_states);
   const double omega = seg_w0_ + seg_alpha_ * (t - seg_t0_);
   J.setZero();
-  J.block(0, n_, n_, n_).setIdentity();
-  J.block(n_, 0, n_, n_) = -minv_k_;
-  J.block(n_, n_, n_, n_) = -minv_c_ - omega * minv_g_;
-  xa_.noalias() = sys_.actuator_disp * y.head(n_);
-  for (int c = 0; c < nc_; ++c) {
-    const double i = amp_ ? y(2 * n_ + c) : seg_u_[static_cast<size_t>(c)];
+  J.block(0, n, n, n).setIdentity();
+  J.block(n, 0, n, n) = -minv_k_;
+  J.block(n, n, n, n) = -minv_c_ - omega * minv_g_;
+  xa_.noalias() = sys_.actuator_disp * y.head(n);
+  for (int c = 0; c < nc; ++c) {
+    const double i = lay_.amplifier_lag ? y(lay_.coil_offset + c) : seg_u_[static_cast<size_t>(c)];
     double dfdx = 0, dfdi = sys_.ki_n_a(c);
     if (!magnets_.empty()) {
       const auto& m = magnets_[static_cast<size_t>(c)];
@@ -268,33 +259,29 @@ int NonlinearPlant::jacobian(double t, const double* yp, double* Jp) noexcept {
     }
     // d acc / d r += M^-1 a_c' dfdx a_c ; d acc / d i_c = M^-1 a_c' dfdi
     if (dfdx != 0)
-      for (int col = 0; col < n_; ++col) {
+      for (int col = 0; col < n; ++col) {
         const double s = dfdx * sys_.actuator_disp(c, col);
-        for (int row = 0; row < n_; ++row) J(n_ + row, col) += s * minv_at_(row, c);
+        for (int row = 0; row < n; ++row) J(n + row, col) += s * minv_at_(row, c);
       }
-    if (amp_) J.block(n_, 2 * n_ + c, n_, 1) = dfdi * minv_at_.col(c);
+    if (lay_.amplifier_lag) J.block(n, lay_.coil_offset + c, n, 1) = dfdi * minv_at_.col(c);
   }
-  int off = 2 * n_;
-  if (amp_) {
-    for (int c = 0; c < nc_; ++c) J(off + c, off + c) = -wa_;
-    off += nc_;
+  int off = lay_.coil_offset;
+  if (lay_.amplifier_lag) {
+    for (int c = 0; c < nc; ++c) J(off + c, off + c) = -wa_;
+    off += nc;
   }
-  if (sens_) {
-    J.block(off, 0, nc_, n_) = ws_ * sys_.sensor_disp;
-    for (int c = 0; c < nc_; ++c) J(off + c, off + c) = -ws_;
+  if (lay_.sensor_lag) {
+    J.block(off, 0, nc, n) = ws_ * sys_.sensor_disp;
+    for (int c = 0; c < nc; ++c) J(off + c, off + c) = -ws_;
   }
   return J.allFinite() ? 0 : -1;
 }
 
 StepStatus NonlinearPlant::step(const PlantInput& in) noexcept {
   if (cvode_ == nullptr) return StepStatus::kNotConfigured;
-  bool finite = std::isfinite(in.speed_start_rad_s) && std::isfinite(in.speed_end_rad_s);
-  for (int c = 0; c < nc_; ++c)
-    finite = finite && std::isfinite(in.current_A[static_cast<size_t>(c)]) &&
-             std::isfinite(in.previous_current_A[static_cast<size_t>(c)]);
-  if (!finite) return StepStatus::kNonFinite;
+  if (!inputs_finite(in, lay_.nc)) return StepStatus::kNonFinite;
   auto y = static_cast<N_Vector>(y_);
-  Eigen::Map<Vec> ymap(N_VGetArrayPointer(y), n_state_);
+  Eigen::Map<Vec> ymap(N_VGetArrayPointer(y), lay_.n_states);
   backup_ = ymap;
 
   const double t0 = static_cast<double>(k_) * ts_;
@@ -315,7 +302,7 @@ StepStatus NonlinearPlant::step(const PlantInput& in) noexcept {
   };
   const double t1 = t0 + ts_;
   bool ok = true;
-  if (split_) {
+  if (lay_.split_delay) {
     const double ts = t0 + f_ * ts_;
     ok = integrate(t0, ts, in.previous_current_A) && integrate(ts, t1, in.current_A);
   } else {
@@ -326,8 +313,7 @@ StepStatus NonlinearPlant::step(const PlantInput& in) noexcept {
     return StepStatus::kNonFinite;
   }
   const double omega_mid = 0.5 * (in.speed_start_rad_s + in.speed_end_rad_s);
-  theta_ = std::fmod(theta_ + omega_mid * ts_, 2 * kPi);
-  if (theta_ < 0) theta_ += 2 * kPi;
+  theta_ = advance_rotor_angle(theta_, omega_mid, ts_);
   speed_ = in.speed_end_rad_s;
   coil_held_ = in.current_A;
   ++k_;
@@ -335,22 +321,16 @@ StepStatus NonlinearPlant::step(const PlantInput& in) noexcept {
 }
 
 void NonlinearPlant::output(PlantOutput& out) const noexcept {
-  out.t_s = static_cast<double>(k_) * ts_;
-  out.speed_rad_s = speed_;
-  out.rotor_angle_rad = theta_;
-  out.sensor_m.fill(0.0);
-  out.actuator_m.fill(0.0);
-  out.coil_current_A.fill(0.0);
-  out.monitored_m.fill(0.0);
+  begin_output(out, static_cast<double>(k_) * ts_, speed_, theta_);
   if (cvode_ == nullptr) return;
-  const Eigen::Map<const Vec> y(N_VGetArrayPointer(static_cast<N_Vector>(y_)), n_state_);
-  const auto r = y.head(n_);
-  for (int c = 0; c < nc_; ++c) {
-    out.sensor_m[static_cast<size_t>(c)] = sens_ ? y(n_state_ - nc_ + c) : sys_.sensor_disp.row(c).dot(r);
+  const Eigen::Map<const Vec> y(N_VGetArrayPointer(static_cast<N_Vector>(y_)), lay_.n_states);
+  const auto r = y.head(lay_.n);
+  for (int c = 0; c < lay_.nc; ++c) {
+    out.sensor_m[static_cast<size_t>(c)] = lay_.sensor_lag ? y(lay_.n_states - lay_.nc + c) : sys_.sensor_disp.row(c).dot(r);
     out.actuator_m[static_cast<size_t>(c)] = sys_.actuator_disp.row(c).dot(r);
-    out.coil_current_A[static_cast<size_t>(c)] = amp_ ? y(2 * n_ + c) : coil_held_[static_cast<size_t>(c)];
+    out.coil_current_A[static_cast<size_t>(c)] = lay_.amplifier_lag ? y(lay_.coil_offset + c) : coil_held_[static_cast<size_t>(c)];
   }
-  for (int m = 0; m < nm_; ++m) out.monitored_m[static_cast<size_t>(m)] = sys_.monitored_disp.row(m).dot(r);
+  for (int m = 0; m < lay_.nm; ++m) out.monitored_m[static_cast<size_t>(m)] = sys_.monitored_disp.row(m).dot(r);
 }
 
 long NonlinearPlant::cvode_steps() const noexcept {
@@ -362,10 +342,10 @@ long NonlinearPlant::cvode_steps() const noexcept {
 std::array<double, kMaxChannels> NonlinearPlant::actuator_forces() const noexcept {
   std::array<double, kMaxChannels> f{};
   if (cvode_ == nullptr) return f;
-  const Eigen::Map<const Vec> y(N_VGetArrayPointer(static_cast<N_Vector>(y_)), n_state_);
-  for (int c = 0; c < nc_; ++c) {
-    const double x = sys_.actuator_disp.row(c).dot(y.head(n_));
-    const double i = amp_ ? y(2 * n_ + c) : coil_held_[static_cast<size_t>(c)];
+  const Eigen::Map<const Vec> y(N_VGetArrayPointer(static_cast<N_Vector>(y_)), lay_.n_states);
+  for (int c = 0; c < lay_.nc; ++c) {
+    const double x = sys_.actuator_disp.row(c).dot(y.head(lay_.n));
+    const double i = lay_.amplifier_lag ? y(lay_.coil_offset + c) : coil_held_[static_cast<size_t>(c)];
     f[static_cast<size_t>(c)] = force(c, x, i);
   }
   return f;

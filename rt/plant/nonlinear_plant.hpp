@@ -40,7 +40,7 @@
 
 #include "rt/model/amb.hpp"
 #include "rt/model/rotor.hpp"
-#include "rt/plant/plant_types.hpp"
+#include "rt/plant/plant_layout.hpp"
 
 namespace amb::plant {
 
@@ -82,7 +82,7 @@ class NonlinearPlant {
   StepStatus step(const PlantInput& in) noexcept;
   void output(PlantOutput& out) const noexcept;
 
-  [[nodiscard]] int n_states() const noexcept { return n_state_; }
+  [[nodiscard]] int n_states() const noexcept { return lay_.n_states; }
   [[nodiscard]] std::int64_t tick() const noexcept { return k_; }
   [[nodiscard]] long cvode_steps() const noexcept;
   /// Actuator forces of the current state and coil currents [N].
@@ -94,12 +94,13 @@ class NonlinearPlant {
 
  private:
   void destroy() noexcept;
+  void store_model(const ModalSystem& sys, const PlantOptions& o);
+  void create_cvode(const ModalSystem& sys, const NonlinearOptions& nl);
   double force(int c, double x, double i) const noexcept;
 
   ModalSystem sys_;
   std::vector<model::AmbLinearisation> magnets_;
-  int n_ = 0, nc_ = 0, nm_ = 0, n_state_ = 0;
-  bool amp_ = false, sens_ = false, split_ = false;
+  PlantLayout lay_;
   double ts_ = 0, f_ = 0, wa_ = 0, ws_ = 0;
   Mat minv_, minv_k_, minv_c_, minv_g_, minv_at_;  // M^-1 (.), minv_at_ = M^-1 A'
   Vec q_re_, q_im_;                                 // unbalance shape
