@@ -1,8 +1,6 @@
 #include "rt/io/udp_backend.hpp"
 
-#include <cerrno>
 #include <cmath>
-#include <span>
 
 #include "rt/core/error.hpp"
 #include "rt/loop/clock.hpp"
@@ -44,7 +42,7 @@ StepStatus UdpBackend::read_sensors(double t_s, loop::SensorFrame& out) noexcept
   std::uint64_t k = 0;
   std::int64_t t_ns = 0;
   if (!tick_of(t_s, k, t_ns)) {
-    bump(c_.read_errors);
+    bump(&UdpCounters::read_errors);
     return StepStatus::kIoError;
   }
 
@@ -56,51 +54,44 @@ StepStatus UdpBackend::read_sensors(double t_s, loop::SensorFrame& out) noexcept
     stale_seq_ = last_written_seq_ + 1;
     udp::encode_hello(k, t_ns, config_.period_ns, hello_packet_);
     if (socket_.send(hello_packet_.data(), hello_packet_.size()) != static_cast<long>(hello_packet_.size())) {
-      bump(c_.send_errors);
-      bump(c_.read_errors);
+      bump(&UdpCounters::send_errors);
+      bump(&UdpCounters::read_errors);
       return StepStatus::kIoError;
     }
-    bump(c_.hellos_sent);
+    bump(&UdpCounters::hellos_sent);
   }
 
   bool anomaly = false, got = false, timed_out = false;
   const std::int64_t deadline_ns = loop::monotonic_now_ns() + config_.receive_timeout_ns;
   while (!got) {
-    const long n = socket_.receive(rx_buffer_, sizeof rx_buffer_);
-    if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) {
-        if (!socket_.wait_readable(deadline_ns)) {
-          timed_out = true;
-          break;
-        }
-        continue;
-      }
-      bump(c_.receive_errors);
-      anomaly = true;
-      if (errno == ECONNREFUSED) continue;  // ICMP port unreachable: the peer is not there (yet); keep waiting
-      break;                                // anything else: the socket is unusable
+    long n = 0;
+    const UdpSocket::Received r = socket_.receive_until(rx_buffer_, sizeof rx_buffer_, deadline_ns, n);
+    if (r == UdpSocket::Received::kTimedOut) {
+      timed_out = true;
+      break;
     }
-    if (static_cast<std::size_t>(n) > sizeof rx_buffer_) {  // truncated: larger than any message
-      bump(c_.malformed);
+    if (r != UdpSocket::Received::kDatagram) {
+      bump(&UdpCounters::receive_errors);
       anomaly = true;
-      continue;
+      if (r == UdpSocket::Received::kRefused) continue;  // ICMP port unreachable: the peer is not there (yet); keep waiting
+      break;                                             // anything else: the socket is unusable
     }
-    const udp::DecodeStatus d =
-        udp::decode(std::span<const std::uint8_t>(rx_buffer_, static_cast<std::size_t>(n)), rx_message_);
+    // A truncated datagram (larger than any message) is kWrongSize: malformed.
+    const udp::DecodeStatus d = udp::decode_received(rx_buffer_, static_cast<std::size_t>(n), rx_message_);
     if (d != udp::DecodeStatus::kOk) {
-      bump(d == udp::DecodeStatus::kBadCrc ? c_.bad_crc : c_.malformed);
+      bump(d == udp::DecodeStatus::kBadCrc ? &UdpCounters::bad_crc : &UdpCounters::malformed);
       anomaly = true;
       continue;
     }
     if (rx_message_.header.type != udp::MessageType::kSensorFrame) {
-      bump(c_.malformed);  // the rig only ever sends sensor frames
+      bump(&UdpCounters::malformed);  // the rig only ever sends sensor frames
       anomaly = true;
       continue;
     }
     const std::uint64_t seq = rx_message_.header.seq;
     if (seq == k) {
       if (rx_message_.header.tick_time_ns != t_ns) {
-        bump(c_.out_of_step);
+        bump(&UdpCounters::out_of_step);
         anomaly = true;
         continue;
       }
@@ -108,30 +99,30 @@ StepStatus UdpBackend::read_sensors(double t_s, loop::SensorFrame& out) noexcept
       got = true;
     } else if (has_stale_ && seq == stale_seq_) {
       has_stale_ = false;
-      bump(c_.stale);
+      bump(&UdpCounters::stale);
     } else if (seq < k) {
-      bump(c_.reordered);
+      bump(&UdpCounters::reordered);
       anomaly = true;
     } else {
-      bump(c_.out_of_step);
+      bump(&UdpCounters::out_of_step);
       anomaly = true;
     }
   }
 
   if (got) {
-    bump(c_.packets_ok);
+    bump(&UdpCounters::packets_ok);
     // The reads that timed out since the last accepted frame asked for frames
     // that did not come before this newer one: lost. Their error was already
     // reported (as timeouts), so this is bookkeeping, not a new error.
-    if (missed_since_accept_ > 0) bump(c_.lost, missed_since_accept_);
+    if (missed_since_accept_ > 0) bump(&UdpCounters::lost, missed_since_accept_);
     missed_since_accept_ = 0;
   } else {
-    if (timed_out) bump(c_.timeouts);
+    if (timed_out) bump(&UdpCounters::timeouts);
     ++missed_since_accept_;
     anomaly = true;
   }
   if (anomaly) {
-    bump(c_.read_errors);
+    bump(&UdpCounters::read_errors);
     return StepStatus::kIoError;
   }
   return StepStatus::kOk;
@@ -141,38 +132,19 @@ StepStatus UdpBackend::write_currents(double t_s, const loop::CurrentFrame& in) 
   std::uint64_t k = 0;
   std::int64_t t_ns = 0;
   if (!tick_of(t_s, k, t_ns)) {
-    bump(c_.send_errors);
+    bump(&UdpCounters::send_errors);
     return StepStatus::kIoError;
   }
   udp::encode_current(k, t_ns, in, current_packet_);
   if (socket_.send(current_packet_.data(), current_packet_.size()) != static_cast<long>(current_packet_.size())) {
-    bump(c_.send_errors);
+    bump(&UdpCounters::send_errors);
     have_written_ = false;  // the rig did not get it: the next read resynchronises
     return StepStatus::kIoError;
   }
-  bump(c_.currents_sent);
+  bump(&UdpCounters::currents_sent);
   have_written_ = true;
   last_written_seq_ = k;
   return StepStatus::kOk;
-}
-
-UdpCounters UdpBackend::counters() const noexcept {
-  auto r = [](const std::atomic<std::uint64_t>& a) { return a.load(std::memory_order_relaxed); };
-  UdpCounters s;
-  s.packets_ok = r(c_.packets_ok);
-  s.lost = r(c_.lost);
-  s.reordered = r(c_.reordered);
-  s.out_of_step = r(c_.out_of_step);
-  s.bad_crc = r(c_.bad_crc);
-  s.malformed = r(c_.malformed);
-  s.timeouts = r(c_.timeouts);
-  s.stale = r(c_.stale);
-  s.hellos_sent = r(c_.hellos_sent);
-  s.currents_sent = r(c_.currents_sent);
-  s.send_errors = r(c_.send_errors);
-  s.receive_errors = r(c_.receive_errors);
-  s.read_errors = r(c_.read_errors);
-  return s;
 }
 
 }  // namespace amb::io

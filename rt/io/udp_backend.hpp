@@ -51,10 +51,11 @@
 // counters() from any thread (relaxed atomics, single writer).
 #pragma once
 
-#include <atomic>
+#include <array>
 #include <cstdint>
 #include <string>
 
+#include "rt/io/relaxed_counters.hpp"
 #include "rt/io/udp_protocol.hpp"
 #include "rt/io/udp_socket.hpp"
 #include "rt/loop/io_backend.hpp"
@@ -85,6 +86,14 @@ struct UdpCounters {
   std::uint64_t send_errors = 0;      ///< failed or short sends
   std::uint64_t receive_errors = 0;   ///< recv errors other than "no data" (incl. ECONNREFUSED)
   std::uint64_t read_errors = 0;      ///< read_sensors() calls that returned an error
+
+  static constexpr std::array kFields{&UdpCounters::packets_ok,    &UdpCounters::lost,
+                                      &UdpCounters::reordered,     &UdpCounters::out_of_step,
+                                      &UdpCounters::bad_crc,       &UdpCounters::malformed,
+                                      &UdpCounters::timeouts,      &UdpCounters::stale,
+                                      &UdpCounters::hellos_sent,   &UdpCounters::currents_sent,
+                                      &UdpCounters::send_errors,   &UdpCounters::receive_errors,
+                                      &UdpCounters::read_errors};
 };
 
 class UdpBackend final : public loop::IoBackend {
@@ -99,25 +108,18 @@ class UdpBackend final : public loop::IoBackend {
   /// Sends current frame k = round(t_s / period); kIoError if the send fails.
   loop::StepStatus write_currents(double t_s, const loop::CurrentFrame& in) noexcept override;
 
-  [[nodiscard]] UdpCounters counters() const noexcept;
+  [[nodiscard]] UdpCounters counters() const noexcept { return c_.snapshot(); }
   [[nodiscard]] std::uint16_t local_port() const { return socket_.local_port(); }
   [[nodiscard]] const UdpBackendConfig& config() const noexcept { return config_; }
 
  private:
-  struct AtomicCounters {
-    std::atomic<std::uint64_t> packets_ok{0}, lost{0}, reordered{0}, out_of_step{0}, bad_crc{0}, malformed{0},
-        timeouts{0}, stale{0}, hellos_sent{0}, currents_sent{0}, send_errors{0}, receive_errors{0},
-        read_errors{0};
-  };
-  static void bump(std::atomic<std::uint64_t>& a, std::uint64_t by = 1) noexcept {
-    a.store(a.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
-  }
+  void bump(std::uint64_t UdpCounters::*counter, std::uint64_t by = 1) noexcept { c_.bump(counter, by); }
   /// Tick index and tick time in ns of t_s; false when t_s is unusable.
   bool tick_of(double t_s, std::uint64_t& k, std::int64_t& t_ns) const noexcept;
 
   UdpBackendConfig config_;
   UdpSocket socket_;
-  AtomicCounters c_;
+  RelaxedCounters<UdpCounters> c_;
 
   // loop-thread state
   bool have_written_ = false;

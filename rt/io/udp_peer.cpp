@@ -1,9 +1,7 @@
 #include "rt/io/udp_peer.hpp"
 
-#include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <span>
 
 #include "rt/core/error.hpp"
 #include "rt/loop/clock.hpp"
@@ -40,42 +38,39 @@ bool UdpRigPeer::serve_once(std::int64_t timeout_ns) {
   const std::int64_t deadline = loop::monotonic_now_ns() + timeout_ns;
   for (;;) {
     sockaddr_in from{};
-    const long n = socket_.receive(rx_buffer_, sizeof rx_buffer_, &from);
-    if (n >= 0) {
-      handle(static_cast<std::size_t>(n), from);
-      return true;
-    }
-    if (errno == ECONNREFUSED) continue;  // an earlier reply found nobody listening; the error is now consumed
-    if (errno != EAGAIN && errno != EWOULDBLOCK) return false;
-    if (!socket_.wait_readable(deadline)) return false;
+    long n = 0;
+    const UdpSocket::Received r = socket_.receive_until(rx_buffer_, sizeof rx_buffer_, deadline, n, &from);
+    if (r == UdpSocket::Received::kRefused) continue;  // an earlier reply found nobody listening; the error is now consumed
+    if (r != UdpSocket::Received::kDatagram) return false;
+    handle(static_cast<std::size_t>(n), from);
+    return true;
   }
 }
 
 void UdpRigPeer::handle(std::size_t n, const sockaddr_in& from) {
-  if (n > sizeof rx_buffer_ ||
-      udp::decode(std::span<const std::uint8_t>(rx_buffer_, n), rx_message_) != udp::DecodeStatus::kOk) {
-    bump(c_.bad_packets);
+  if (udp::decode_received(rx_buffer_, n, rx_message_) != udp::DecodeStatus::kOk) {
+    bump(&UdpRigPeerCounters::bad_packets);
     return;
   }
   const udp::Header& h = rx_message_.header;
   switch (h.type) {
     case udp::MessageType::kHello: {
-      bump(c_.hellos);
+      bump(&UdpRigPeerCounters::hellos);
       if (rx_message_.period_ns > 0) period_ns_ = rx_message_.period_ns;
       holding_ = false;  // a resync supersedes a held frame
       answer(h.seq, h.tick_time_ns, from);
       return;
     }
     case udp::MessageType::kCurrentFrame: {
-      bump(c_.currents);
+      bump(&UdpRigPeerCounters::currents);
       if (control::is_error(plant_.write_currents(static_cast<double>(h.tick_time_ns) / 1e9, rx_message_.current))) {
-        bump(c_.plant_errors);
+        bump(&UdpRigPeerCounters::plant_errors);
         return;
       }
       answer(h.seq + 1, h.tick_time_ns + period_ns_, from);
       return;
     }
-    case udp::MessageType::kSensorFrame: bump(c_.bad_packets); return;  // that is our job
+    case udp::MessageType::kSensorFrame: bump(&UdpRigPeerCounters::bad_packets); return;  // that is our job
   }
 }
 
@@ -83,20 +78,20 @@ void UdpRigPeer::answer(std::uint64_t seq, std::int64_t t_ns, const sockaddr_in&
   // Sample even when the frame is then withheld: the plant must see the same
   // calls whatever the network does to the answer.
   if (control::is_error(plant_.read_sensors(static_cast<double>(t_ns) / 1e9, frame_))) {
-    bump(c_.plant_errors);
+    bump(&UdpRigPeerCounters::plant_errors);
     return;
   }
   const auto s = static_cast<std::int64_t>(seq);
   const std::int64_t silent_from = silent_from_seq_.load(std::memory_order_relaxed);
   if (silent_.load(std::memory_order_relaxed) || (silent_from != kNone && s >= silent_from) ||
       drop_seq_.load(std::memory_order_relaxed) == s) {
-    bump(c_.dropped);
+    bump(&UdpRigPeerCounters::dropped);
     return;
   }
   udp::encode_sensor(seq, t_ns, frame_, tx_packet_);
   if (corrupt_seq_.load(std::memory_order_relaxed) == s) {
     tx_packet_[udp::kSensorPacketSize - 1] ^= 0x01;  // last CRC byte
-    bump(c_.corrupted);
+    bump(&UdpRigPeerCounters::corrupted);
   }
   if (swap_seq_.load(std::memory_order_relaxed) == s) {
     held_packet_ = tx_packet_;
@@ -110,31 +105,16 @@ void UdpRigPeer::answer(std::uint64_t seq, std::int64_t t_ns, const sockaddr_in&
   if (holding_ && seq == held_seq_ + 1) {
     send_packet(held_packet_, held_to_);
     holding_ = false;
-    bump(c_.swapped);
+    bump(&UdpRigPeerCounters::swapped);
   }
 }
 
 void UdpRigPeer::send_packet(const udp::SensorPacket& p, const sockaddr_in& to) {
   if (socket_.send_to(p.data(), p.size(), to) != static_cast<long>(p.size())) {
-    bump(c_.send_errors);
+    bump(&UdpRigPeerCounters::send_errors);
     return;
   }
-  bump(c_.sensors_sent);
-}
-
-UdpRigPeerCounters UdpRigPeer::counters() const noexcept {
-  auto r = [](const std::atomic<std::uint64_t>& a) { return a.load(std::memory_order_relaxed); };
-  UdpRigPeerCounters s;
-  s.hellos = r(c_.hellos);
-  s.currents = r(c_.currents);
-  s.bad_packets = r(c_.bad_packets);
-  s.sensors_sent = r(c_.sensors_sent);
-  s.send_errors = r(c_.send_errors);
-  s.plant_errors = r(c_.plant_errors);
-  s.dropped = r(c_.dropped);
-  s.swapped = r(c_.swapped);
-  s.corrupted = r(c_.corrupted);
-  return s;
+  bump(&UdpRigPeerCounters::sensors_sent);
 }
 
 // ---------------------------------------------------------------------------

@@ -25,12 +25,14 @@
 // it does not allocate per packet, but it makes no further promises.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "rt/io/relaxed_counters.hpp"
 #include "rt/io/udp_protocol.hpp"
 #include "rt/io/udp_socket.hpp"
 #include "rt/loop/io_backend.hpp"
@@ -54,6 +56,11 @@ struct UdpRigPeerCounters {
   std::uint64_t dropped = 0;          ///< frames withheld by "drop" or "silent"
   std::uint64_t swapped = 0;          ///< frames sent late by "swap"
   std::uint64_t corrupted = 0;        ///< frames sent with a bad CRC
+
+  static constexpr std::array kFields{
+      &UdpRigPeerCounters::hellos,       &UdpRigPeerCounters::currents,     &UdpRigPeerCounters::bad_packets,
+      &UdpRigPeerCounters::sensors_sent, &UdpRigPeerCounters::send_errors,  &UdpRigPeerCounters::plant_errors,
+      &UdpRigPeerCounters::dropped,      &UdpRigPeerCounters::swapped,      &UdpRigPeerCounters::corrupted};
 };
 
 class UdpRigPeer {
@@ -85,16 +92,12 @@ class UdpRigPeer {
   void go_silent_from(std::int64_t seq) noexcept { silent_from_seq_.store(seq, std::memory_order_relaxed); }
   void set_silent(bool silent) noexcept { silent_.store(silent, std::memory_order_relaxed); }
 
-  [[nodiscard]] UdpRigPeerCounters counters() const noexcept;
+  [[nodiscard]] UdpRigPeerCounters counters() const noexcept { return c_.snapshot(); }
   /// seq of the last sensor frame handed to the socket (kNone before the first).
   [[nodiscard]] std::int64_t last_sent_seq() const noexcept { return last_sent_seq_.load(std::memory_order_relaxed); }
 
  private:
-  struct AtomicCounters {
-    std::atomic<std::uint64_t> hellos{0}, currents{0}, bad_packets{0}, sensors_sent{0}, send_errors{0},
-        plant_errors{0}, dropped{0}, swapped{0}, corrupted{0};
-  };
-  static void bump(std::atomic<std::uint64_t>& a) noexcept { a.fetch_add(1, std::memory_order_relaxed); }
+  void bump(std::uint64_t UdpRigPeerCounters::*counter) noexcept { c_.bump(counter); }
   void handle(std::size_t n, const sockaddr_in& from);
   void answer(std::uint64_t seq, std::int64_t t_ns, const sockaddr_in& to);
   void send_packet(const udp::SensorPacket& p, const sockaddr_in& to);
@@ -109,7 +112,7 @@ class UdpRigPeer {
   std::atomic<std::int64_t> drop_seq_{kNone}, swap_seq_{kNone}, corrupt_seq_{kNone}, silent_from_seq_{kNone};
   std::atomic<bool> silent_{false};
   std::atomic<std::int64_t> last_sent_seq_{kNone};
-  AtomicCounters c_;
+  RelaxedCounters<UdpRigPeerCounters> c_;  // bumped on the serve thread only
 
   // serve-thread state
   std::uint8_t rx_buffer_[udp::kMaxPacketSize + 64] = {};

@@ -145,4 +145,9 @@ DecodeStatus decode(std::span<const std::uint8_t> packet, Message& out) noexcept
   return DecodeStatus::kOk;
 }
 
+DecodeStatus decode_received(std::span<const std::uint8_t> buffer, std::size_t length, Message& out) noexcept {
+  if (length > buffer.size()) return DecodeStatus::kWrongSize;
+  return decode(buffer.first(length), out);
+}
+
 }  // namespace amb::io::udp

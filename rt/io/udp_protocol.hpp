@@ -143,4 +143,10 @@ void encode_current(std::uint64_t seq, std::int64_t tick_time_ns, const loop::Cu
 /// datagram. On anything but kOk, `out` is unspecified.
 [[nodiscard]] DecodeStatus decode(std::span<const std::uint8_t> packet, Message& out) noexcept;
 
+/// decode() of a datagram received into `buffer`, whose full length was
+/// `length` (UdpSocket::receive reports it even when the datagram did not
+/// fit): kWrongSize when it was truncated, else decode() of its bytes.
+[[nodiscard]] DecodeStatus decode_received(std::span<const std::uint8_t> buffer, std::size_t length,
+                                           Message& out) noexcept;
+
 }  // namespace amb::io::udp

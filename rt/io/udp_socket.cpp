@@ -101,6 +101,17 @@ long UdpSocket::send_to(const std::uint8_t* buf, std::size_t size, const sockadd
   }
 }
 
+UdpSocket::Received UdpSocket::receive_until(std::uint8_t* buf, std::size_t size, std::int64_t deadline_ns,
+                                             long& length, sockaddr_in* from) noexcept {
+  for (;;) {
+    length = receive(buf, size, from);
+    if (length >= 0) return Received::kDatagram;
+    if (errno == ECONNREFUSED) return Received::kRefused;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) return Received::kFailed;
+    if (!wait_readable(deadline_ns)) return Received::kTimedOut;
+  }
+}
+
 bool UdpSocket::wait_readable(std::int64_t deadline_ns) noexcept {
   for (;;) {
     const std::int64_t left = deadline_ns - loop::monotonic_now_ns();

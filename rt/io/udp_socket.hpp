@@ -57,6 +57,18 @@ class UdpSocket {
   /// next receive() reports), false on timeout. Restarts after signals.
   bool wait_readable(std::int64_t deadline_ns) noexcept;
 
+  /// What receive_until() ended with.
+  enum class Received : std::uint8_t {
+    kDatagram,  ///< one datagram; `length` is its full length (> size: truncated)
+    kTimedOut,  ///< nothing before the deadline
+    kRefused,   ///< ECONNREFUSED: an earlier send found nobody listening (the error is consumed)
+    kFailed,    ///< any other receive error, left in errno
+  };
+  /// receive(), waiting with wait_readable() until `deadline_ns` while no
+  /// datagram is there: the receive loop the backend and the rig peer share.
+  Received receive_until(std::uint8_t* buf, std::size_t size, std::int64_t deadline_ns, long& length,
+                         sockaddr_in* from = nullptr) noexcept;
+
  private:
   int fd_ = -1;
 };
