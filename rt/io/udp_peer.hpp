@@ -2,8 +2,8 @@
 // tests (in a thread, on loopback) and for the stand-alone amb_rig_peer tool.
 //
 // It is the other half of the lockstep exchange of udp_protocol.hpp, with a
-// real plant behind it (any IoBackend: PointMassRig in the tool, the loop's
-// LevitatedMass fixture in tests, the rt/plant simulators later):
+// real plant behind it (any IoBackend: PointMassRig in the tool and in the
+// tests, the simulated paper rig with --plant paper-rig):
 //   hello(k, t_k, period)     -> plant.read_sensors(t_k)            -> sensor frame k
 //   current frame(k, t_k, u)  -> plant.write_currents(t_k, u),
 //                                plant.read_sensors(t_k + period)   -> sensor frame k+1

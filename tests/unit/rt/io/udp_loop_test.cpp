@@ -1,5 +1,5 @@
 // The real RigLoop over UdpBackend against UdpRigPeer on another thread
-// (loopback), the peer simulating the loop's LevitatedMass test plant.
+// (loopback), the peer simulating the point-mass rig the loop's tests use.
 //
 // Timeouts are generous (seconds) where only good packets are expected, and
 // 50 ms where a case needs a timeout to happen, so the cases do not depend on
@@ -18,7 +18,7 @@
 #include "rt/io/udp_peer.hpp"
 #include "rt/loop/loop.hpp"
 #include "tests/support/counting_allocator.hpp"
-#include "tests/unit/rt/loop/levitated_mass.hpp"
+#include "tests/unit/rt/loop/levitation_pid.hpp"
 
 namespace amb::io {
 namespace {
@@ -30,7 +30,6 @@ using loop::LoopStats;
 using loop::RigLoop;
 using loop::TelemetryFrame;
 using loop::VirtualClock;
-using loop::testing::LevitatedMass;
 
 constexpr std::int64_t kPeriodNs = 100'000;
 constexpr std::int64_t kGenerousTimeoutNs = 2'000'000'000;
@@ -46,9 +45,9 @@ std::vector<TelemetryFrame> drain(RigLoop& loop) {
   return frames;
 }
 
-/// Loop + backend + peer thread over one LevitatedMass.
+/// Loop + backend + peer thread over one PointMassRig.
 struct UdpRig {
-  LevitatedMass plant;
+  PointMassRig plant;
   UdpRigPeer peer{UdpRigPeerConfig{}, plant};
   std::unique_ptr<UdpBackend> backend;
   RigLoop loop;
@@ -111,7 +110,7 @@ TEST(UdpLoop, LevitatesOverUdpBitForBitLikeTheInProcessPlant) {
   rig.stop_peer();
 
   // Reference: the same loop driving the same plant directly.
-  LevitatedMass direct_plant;
+  PointMassRig direct_plant;
   RigLoop direct;
   direct.configure(LoopConfig{}, direct_plant, safe_pid());
   loop::LoopCommand cmd;
@@ -242,7 +241,7 @@ TEST(UdpLoop, CorruptedChecksumIsRejectedAndTrips) {
 // directly with the same tick sequence.
 TEST(UdpLoop, SkippedTicksResynchroniseWithoutAFault) {
   UdpRig rig;
-  LevitatedMass direct_plant;
+  PointMassRig direct_plant;
   RigLoop direct;
   direct.configure(LoopConfig{}, direct_plant, safe_pid());
   loop::LoopCommand cmd;
@@ -297,7 +296,7 @@ struct AllocationCountingBackend final : loop::IoBackend {
 TEST(UdpLoop, BackendCallsNeverAllocate) {
   ASSERT_TRUE(test::counting_allocator_installed());
   constexpr std::int64_t kTicks = 10'000;
-  LevitatedMass plant;
+  PointMassRig plant;
   UdpRigPeer peer(UdpRigPeerConfig{}, plant);
   UdpBackendConfig bc;
   bc.peer_port = peer.local_port();
@@ -353,9 +352,12 @@ TEST(UdpLoop, RealTimeClockBookkeepingIsConsistent) {
   EXPECT_EQ(c.bad_crc + c.malformed + c.reordered + c.out_of_step, 0u);
 }
 
+// The loop's tests and the peer tool now run the one shipped PointMassRig;
+// two of them fed the same calls must agree bit for bit (what the UDP
+// bit-for-bit comparisons above rely on).
 TEST(PointMassRig, SameTrajectoryAsTheLoopFixture) {
   PointMassRig rig;
-  LevitatedMass fixture;
+  PointMassRig fixture;
   loop::SensorFrame a, b;
   loop::CurrentFrame u;
   for (int k = 0; k < 500; ++k) {

@@ -6,7 +6,7 @@
 
 #include "rt/core/error.hpp"
 #include "rt/loop/clock.hpp"
-#include "tests/unit/rt/loop/levitated_mass.hpp"
+#include "rt/io/point_mass_rig.hpp"
 
 namespace amb::io {
 namespace {
@@ -29,7 +29,7 @@ struct Client {
 };
 
 TEST(UdpRigPeer, AnswersHelloAndCurrentFramesFromThePlant) {
-  loop::testing::LevitatedMass plant;
+  PointMassRig plant;
   plant.set_position(0, 1e-5);
   UdpRigPeer peer(UdpRigPeerConfig{}, plant);
   Client client(peer.local_port());
@@ -73,7 +73,7 @@ TEST(UdpRigPeer, AnswersHelloAndCurrentFramesFromThePlant) {
 }
 
 TEST(UdpRigPeer, SilentPeerStillStepsThePlantButSendsNothing) {
-  loop::testing::LevitatedMass plant;
+  PointMassRig plant;
   UdpRigPeer peer(UdpRigPeerConfig{}, plant);
   Client client(peer.local_port());
   peer.set_silent(true);

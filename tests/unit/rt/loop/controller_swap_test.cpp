@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "rt/loop/loop.hpp"
-#include "tests/unit/rt/loop/levitated_mass.hpp"
+#include "tests/unit/rt/loop/levitation_pid.hpp"
 #include "tests/unit/rt/loop/rig_fixture.hpp"
 
 namespace amb::loop {

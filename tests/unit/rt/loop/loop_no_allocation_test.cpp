@@ -10,7 +10,7 @@
 
 #include "rt/loop/loop.hpp"
 #include "tests/support/counting_allocator.hpp"
-#include "tests/unit/rt/loop/levitated_mass.hpp"
+#include "tests/unit/rt/loop/levitation_pid.hpp"
 #include "tests/unit/rt/loop/rig_fixture.hpp"
 
 namespace amb::loop {

@@ -6,7 +6,8 @@
 #include <set>
 #include <vector>
 
-#include "tests/unit/rt/loop/levitated_mass.hpp"
+#include "rt/io/point_mass_rig.hpp"
+#include "tests/unit/rt/loop/levitation_pid.hpp"
 #include "tests/unit/rt/loop/rig_fixture.hpp"
 
 namespace amb::loop {
@@ -275,7 +276,7 @@ TEST(RigLoop, LiftoffFromRestArmsTheTouchdownInterlock) {
 }
 
 TEST(RigLoop, LifecycleTransitions) {
-  testing::LevitatedMass plant;
+  io::PointMassRig plant;
   RigLoop loop;
   EXPECT_EQ(loop.status().lifecycle, LifecycleState::kUnconfigured);
   loop.tick(TickTiming{});  // does nothing before configure

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include "rt/loop/loop.hpp"
-#include "tests/unit/rt/loop/levitated_mass.hpp"
 #include "tests/unit/rt/loop/rig_fixture.hpp"
 
 namespace amb::loop {

@@ -1,4 +1,4 @@
-// A RigLoop wired to the LevitatedMass test plant, ticked by hand.
+// A RigLoop wired to the point-mass rig (rt/io/point_mass_rig.hpp), ticked by hand.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -7,7 +7,8 @@
 #include <vector>
 
 #include "rt/loop/loop.hpp"
-#include "tests/unit/rt/loop/levitated_mass.hpp"
+#include "rt/io/point_mass_rig.hpp"
+#include "tests/unit/rt/loop/levitation_pid.hpp"
 
 namespace amb::loop::testing {
 
@@ -15,7 +16,7 @@ inline constexpr std::int64_t kPeriodNs = 100'000;
 inline constexpr std::uint32_t kSafeId = 100;
 
 struct Rig {
-  LevitatedMass plant;
+  io::PointMassRig plant;
   RigLoop loop;
   std::int64_t k = 0;  // next tick index
   LoopCommand cmd;
