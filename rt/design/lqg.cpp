@@ -87,44 +87,37 @@ void validate_spec(const StateSpace& plant, const LqgSpec& s) {
   }
 }
 
-}  // namespace
-
-LqgResult design_lqg(const StateSpace& plant, const LqgSpec& spec) {
-  validate_spec(plant, spec);
-  LqgResult out;
-  const auto n = plant.A.rows();
-  const auto ny = plant.C.rows();
-
-  // 1. modal form and Q_mod
-  out.modal = modal_form(plant);
-  const auto nb = out.modal.n_blocks();
+/// Q_mod: the spec's block weights on the plant's modal blocks in order,
+/// q_default (if any) on the blocks after them, zero otherwise.
+Mat modal_weight(const ModalResult& modal, const LqgSpec& spec) {
+  const auto nb = modal.n_blocks();
   if (static_cast<Eigen::Index>(spec.q_mod.size()) > nb) {
     throw ConfigError("/q_mod", "has " + std::to_string(spec.q_mod.size()) +
                                     " blocks but the plant has only " + std::to_string(nb) +
                                     " modal blocks");
   }
-  out.Q_mod = Mat::Zero(n, n);
+  const auto n = modal.sys.A.rows();
+  Mat Q_mod = Mat::Zero(n, n);
   for (Eigen::Index b = 0; b < nb; ++b) {
-    const auto s0 = out.modal.block_start[static_cast<std::size_t>(b)];
-    const auto bs = out.modal.block_size[static_cast<std::size_t>(b)];
+    const auto s0 = modal.block_start[static_cast<std::size_t>(b)];
+    const auto bs = modal.block_size[static_cast<std::size_t>(b)];
     if (b < static_cast<Eigen::Index>(spec.q_mod.size())) {
       const Mat& q = spec.q_mod[static_cast<std::size_t>(b)];
       validate_modal_weight(q, bs, "/q_mod/" + std::to_string(b));
-      out.Q_mod.block(s0, s0, bs, bs) = 0.5 * (q + q.transpose());
+      Q_mod.block(s0, s0, bs, bs) = 0.5 * (q + q.transpose());
     } else if (spec.q_default.size()) {
-      out.Q_mod.block(s0, s0, bs, bs) =
+      Q_mod.block(s0, s0, bs, bs) =
           bs == 2 ? Mat(0.5 * (spec.q_default + spec.q_default.transpose()))
                   : Mat::Constant(1, 1, spec.q_default(0, 0));
     }
   }
+  return Q_mod;
+}
 
-  // 2. balanced realization of the modal system, xi = T_b chi
-  out.balanced = balanced_realization(out.modal.sys);
-  out.hsv_plant = out.balanced.hsv;
+/// LQR on the balanced system with Q_bal = T_b' Q_mod T_b (= T_bal^-T Q_mod T_bal^-1).
+void design_regulator(const LqgSpec& spec, LqgResult& out) {
   const StateSpace& sb = out.balanced.sys;
   const Mat& Tb = out.balanced.T;
-
-  // 3. LQR with Q_bal = T_b' Q_mod T_b  (= T_bal^-T Q_mod T_bal^-1)
   out.Q_bal = Tb.transpose() * out.Q_mod * Tb;
   out.Q_bal = detail::symmetrized(out.Q_bal);
   const auto lq = lqr(sb.A, sb.B, out.Q_bal, spec.r);
@@ -132,8 +125,12 @@ LqgResult design_lqg(const StateSpace& plant, const LqgSpec& spec) {
   out.X = lq.X;
   out.regulator_poles = lq.closed_loop_poles;
   out.lqr_residual = lq.residual_rel;
+}
 
-  // 4. Kalman filter, noise on the balanced state through Gn
+/// Kalman filter, noise on the balanced state through Gn.
+void design_estimator(const LqgSpec& spec, LqgResult& out) {
+  const StateSpace& sb = out.balanced.sys;
+  const auto n = sb.A.rows();
   const Mat Gn = spec.gn.size() ? spec.gn : Mat(spec.gn_scale * Mat::Identity(n, n));
   const Mat Qe = spec.qe.size() ? spec.qe : Mat(spec.qe_scale * Mat::Identity(Gn.cols(), Gn.cols()));
   const auto kf = kalman(sb.A, Gn, sb.C, Qe, spec.re);
@@ -141,37 +138,59 @@ LqgResult design_lqg(const StateSpace& plant, const LqgSpec& spec) {
   out.P = kf.P;
   out.estimator_poles = kf.estimator_poles;
   out.kalman_residual = kf.residual_rel;
+}
 
-  // 5. full-order controller y -> v, u_lqg = -v
+/// The full-order controller y -> v (u_lqg = -v) of the regulator and the
+/// estimator, named after the plant's signals.
+StateSpace full_order_controller(const StateSpace& plant, const LqgResult& out) {
+  const StateSpace& sb = out.balanced.sys;
   StateSpace k;
   k.A = sb.A - sb.B * out.K - out.L * sb.C + out.L * sb.D * out.K;
   k.B = out.L;
   k.C = out.K;
-  k.D = Mat::Zero(out.K.rows(), ny);
+  k.D = Mat::Zero(out.K.rows(), plant.C.rows());
   k.input_names = plant.output_names;
   k.output_names = plant.input_names;
-  out.controller_full = k;
+  return k;
+}
 
-  // 6. reduction
-  if (spec.reduced_order > 0 && spec.reduced_order < n) {
-    try {
-      const auto red = reduce(k, spec.reduced_order, spec.reduction);
-      out.controller_reduced = red.sys;
-      out.controller_reduced.input_names = k.input_names;
-      out.controller_reduced.output_names = k.output_names;
-      out.hsv_controller = red.hsv;
-      out.error_bound = red.error_bound;
-      out.hinf_error = red.hinf_error;
-    } catch (const NumericError& e) {
-      throw NumericError(std::string("design_lqg: reducing the full-order controller failed "
-                                     "(an unstable LQG controller cannot be reduced by balanced "
-                                     "methods; use reduced_order = 0): ") + e.what());
-    }
-  } else {
+/// The controller reduced to spec.reduced_order states (the full one when
+/// that is 0 or not below n).
+void reduce_controller(const LqgSpec& spec, LqgResult& out) {
+  const StateSpace& k = out.controller_full;
+  if (!(spec.reduced_order > 0 && spec.reduced_order < k.A.rows())) {
     out.controller_reduced = k;
+    return;
   }
+  try {
+    const auto red = reduce(k, spec.reduced_order, spec.reduction);
+    out.controller_reduced = red.sys;
+    out.controller_reduced.input_names = k.input_names;
+    out.controller_reduced.output_names = k.output_names;
+    out.hsv_controller = red.hsv;
+    out.error_bound = red.error_bound;
+    out.hinf_error = red.hinf_error;
+  } catch (const NumericError& e) {
+    throw NumericError(std::string("design_lqg: reducing the full-order controller failed "
+                                   "(an unstable LQG controller cannot be reduced by balanced "
+                                   "methods; use reduced_order = 0): ") + e.what());
+  }
+}
 
-  // 7. discretisation
+}  // namespace
+
+LqgResult design_lqg(const StateSpace& plant, const LqgSpec& spec) {
+  validate_spec(plant, spec);
+  LqgResult out;
+  out.modal = modal_form(plant);
+  out.Q_mod = modal_weight(out.modal, spec);
+  // Balanced realization of the modal system, xi = T_b chi.
+  out.balanced = balanced_realization(out.modal.sys);
+  out.hsv_plant = out.balanced.hsv;
+  design_regulator(spec, out);
+  design_estimator(spec, out);
+  out.controller_full = full_order_controller(plant, out);
+  reduce_controller(spec, out);
   out.controller_discrete =
       spec.discretization == ControllerDiscretization::kTustin
           ? c2d_tustin(out.controller_reduced, spec.ts_s, spec.prewarp_rad_s)

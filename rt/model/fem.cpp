@@ -163,13 +163,8 @@ std::vector<double> mesh_nodes(const RotorDescription& r) {
   return nodes;
 }
 
-}  // namespace
-
-FemModel assemble(const RotorDescription& r) {
-  validate(r);
-  FemModel m;
-  m.node_z_m = mesh_nodes(r);
-  const int n = m.n_nodes(), nd = m.n_dof();
+void allocate_matrices(FemModel& m) {
+  const int nd = m.n_dof();
   m.M = Mat::Zero(nd, nd);
   m.K_struct = Mat::Zero(nd, nd);
   m.C_struct = Mat::Zero(nd, nd);
@@ -179,8 +174,11 @@ FemModel assemble(const RotorDescription& r) {
   m.K_amb = Mat::Zero(nd, nd);
   m.K_amb_equivalent = Mat::Zero(nd, nd);
   m.C_amb_equivalent = Mat::Zero(nd, nd);
+}
 
-  // Elements.
+// Shaft elements: the section (and sleeves) at each element's mid-point.
+void add_shaft_elements(const RotorDescription& r, FemModel& m) {
+  const int n = m.n_nodes();
   double sec_start = 0.0;
   size_t sec = 0;
   for (int e = 0; e + 1 < n; ++e) {
@@ -228,7 +226,9 @@ FemModel assemble(const RotorDescription& r) {
     m.total_mass_kg += rhoA * L;
     m.elements.push_back(el);
   }
+}
 
+void add_disks(const RotorDescription& r, FemModel& m) {
   for (size_t i = 0; i < r.disks.size(); ++i) {
     const auto& d = r.disks[i];
     const int nd_i = m.node_at(d.position_m, "/disks/" + std::to_string(i) + "/position_m");
@@ -252,6 +252,9 @@ FemModel assemble(const RotorDescription& r) {
     m.total_mass_kg += mass;
     m.disk_nodes.push_back(nd_i);
   }
+}
+
+void add_point_masses(const RotorDescription& r, FemModel& m) {
   for (size_t i = 0; i < r.point_masses.size(); ++i) {
     const auto& p = r.point_masses[i];
     const int k = m.node_at(p.position_m, "/point_masses/" + std::to_string(i) + "/position_m");
@@ -259,8 +262,11 @@ FemModel assemble(const RotorDescription& r) {
     m.M(m.dof_y(k), m.dof_y(k)) += p.mass_kg;
     m.total_mass_kg += p.mass_kg;
   }
+}
 
-  // Structural damping (on the free-free structure).
+// Structural damping (on the free-free structure).
+void add_structural_damping(const RotorDescription& r, FemModel& m) {
+  const int n = m.n_nodes();
   if (r.damping.kind == Damping::Kind::kRayleigh) {
     m.C_struct = r.damping.alpha_1_s * m.M + r.damping.beta_s * m.K_struct;
   } else if (r.damping.kind == Damping::Kind::kModal && r.damping.modal_zeta > 0) {
@@ -279,7 +285,10 @@ FemModel assemble(const RotorDescription& r) {
     m.C_struct.topLeftCorner(np, np) = Cp;
     m.C_struct.bottomRightCorner(np, np) = Cp;
   }
+}
 
+// The coupling to the drive: translational and rotational springs and dampers.
+void add_coupling(const RotorDescription& r, FemModel& m) {
   if (r.coupling) {
     const auto& c = *r.coupling;
     const int k = m.node_at(c.position_m, "/coupling/position_m");
@@ -293,6 +302,9 @@ FemModel assemble(const RotorDescription& r) {
       m.C_support(d, d) += c.c_rotational_nms_rad;
     }
   }
+}
+
+void add_bearings(const RotorDescription& r, FemModel& m) {
   for (size_t i = 0; i < r.bearings.size(); ++i) {
     const auto& b = r.bearings[i];
     const int k = m.node_at(b.position_m, "/bearings/" + std::to_string(i) + "/position_m");
@@ -307,6 +319,10 @@ FemModel assemble(const RotorDescription& r) {
     m.C_support(y, x) += b.cyx;
     m.C_support(y, y) += b.cyy;
   }
+}
+
+// The AMBs: open-loop stiffness -kx (K_amb) and the equivalent bearings.
+void add_ambs(const RotorDescription& r, FemModel& m) {
   for (size_t i = 0; i < r.ambs.size(); ++i) {
     const auto& a = r.ambs[i];
     const std::string f = "/ambs/" + std::to_string(i);
@@ -329,9 +345,29 @@ FemModel assemble(const RotorDescription& r) {
       m.C_amb_equivalent(d, d) += a.equivalent_damping_ns_m;
     }
   }
+}
+
+void add_monitor_planes(const RotorDescription& r, FemModel& m) {
   for (size_t i = 0; i < r.monitor_planes.size(); ++i)
     m.monitor_nodes.push_back(
         m.node_at(r.monitor_planes[i].position_m, "/monitor_planes/" + std::to_string(i) + "/position_m"));
+}
+
+}  // namespace
+
+FemModel assemble(const RotorDescription& r) {
+  validate(r);
+  FemModel m;
+  m.node_z_m = mesh_nodes(r);
+  allocate_matrices(m);
+  add_shaft_elements(r, m);
+  add_disks(r, m);
+  add_point_masses(r, m);
+  add_structural_damping(r, m);
+  add_coupling(r, m);
+  add_bearings(r, m);
+  add_ambs(r, m);
+  add_monitor_planes(r, m);
   return m;
 }
 

@@ -118,6 +118,194 @@ void problem(const std::string& title, const std::string& detail, const std::str
   std::cerr << p.dump(2) << "\n";
 }
 
+/// The command line, decoded: the command, the request and the flags that
+/// fill it, and where the result goes.
+struct CommandLine {
+  std::string cmd;
+  bool design = false, campaign = false;
+  json req = json::object();        ///< --request (or empty)
+  json over = json::object();       ///< fields set by flags; they override the request's
+  json pid_flags = json::object();  ///< --kp --ki --kd
+  std::string out_path, csv_path;
+  bool progress = false;
+};
+
+/// Which family cmd belongs to; UsageError for an unknown command.
+void classify_command(CommandLine& cl) {
+  const std::string& cmd = cl.cmd;
+  bool known = false;
+  for (const auto& n : amb::codec::model_command_names()) known |= n == cmd;
+  for (const auto& n : amb::codec::design_command_names()) cl.design |= n == cmd;
+  cl.campaign = cmd == "frf" || cmd == "validate" || cmd == "runup" || cmd == "step-test" || cmd == "paper" ||
+                cmd == "run";
+  known |= cl.design || cmd == "rig" || cl.campaign;
+  if (!known) throw UsageError("unknown command '" + cmd + "' (see amb --help)");
+}
+
+/// The option args[i] (and its value, args[++i]) into cl; UsageError for an
+/// unknown option or a malformed value.
+void apply_option(const std::vector<std::string>& args, size_t& i, CommandLine& cl) {
+  const std::string& a = args[i];
+  json& over = cl.over;
+  auto value = [&]() -> std::string {
+    if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+    return args[++i];
+  };
+  if (a == "--request") cl.req = amb::codec::parse_json(read_file(value(), a));
+  else if (a == "--rotor") over["rotor"] = amb::codec::parse_json(read_file(value(), a));
+  else if (a == "--preset") over["preset"] = value();
+  else if (a == "--boundary") over["boundary"] = value();
+  else if (a == "--speed-rpm") over["speed_rpm"] = number(value(), a);
+  else if (a == "--count") over["count"] = static_cast<int>(number(value(), a));
+  else if (a == "--shapes") over["shapes"] = true;
+  else if (a == "--branches") over["branches"] = static_cast<int>(number(value(), a));
+  else if (a == "--basis") over["basis_modes"] = static_cast<int>(number(value(), a));
+  else if (a == "--modes") over["n_modes"] = static_cast<int>(number(value(), a));
+  else if (a == "--zeta") over["flexible_zeta"] = number(value(), a);
+  else if (a == "--force-at") over["force_positions_m"].push_back(number(value(), a));
+  else if (a == "--speeds") {
+    const auto p = split(value(), ':');
+    if (p.size() != 3) throw UsageError("--speeds takes FROM:TO:N");
+    over["speed_range"] = {{"from_rpm", number(p[0], a)}, {"to_rpm", number(p[1], a)},
+                           {"count", static_cast<int>(number(p[2], a))}};
+  } else if (a == "--unbalance") {
+    const auto p = split(value(), ':');
+    if (p.size() < 2 || p.size() > 3) throw UsageError("--unbalance takes POS_M:ME_KGM[:PHASE_DEG]");
+    json u = {{"position_m", number(p[0], a)}, {"mass_eccentricity_kg_m", number(p[1], a)}};
+    if (p.size() == 3) u["phase_deg"] = number(p[2], a);
+    over["unbalance"].push_back(u);
+  } else if (a == "--op-range") {
+    const auto p = split(value(), ':');
+    if (p.size() != 2) throw UsageError("--op-range takes MIN:MAX");
+    over["operating_range_rpm"] = {number(p[0], a), number(p[1], a)};
+  } else if (a == "--controller") over["controller"] = amb::codec::parse_json(read_file(value(), a));
+  else if (a == "--plant") over["plant"] = amb::codec::parse_json(read_file(value(), a));
+  else if (a == "--lqg") over["lqg"]["preset"] = value();
+  else if (a == "--reduced-order") over["lqg"]["reduced_order"] = static_cast<int>(number(value(), a));
+  else if (a == "--delay-samples") over["loop"]["computation_delay_samples"] = number(value(), a);
+  else if (a == "--kp" || a == "--ki" || a == "--kd") cl.pid_flags[a.substr(2)] = number(value(), a);
+  else if (a == "--seconds") over["seconds"] = number(value(), a);
+  else if (a == "--mode") over["mode"] = value();
+  else if (a == "--engine") over["engine"] = value();
+  else if (a == "--io") over["io"] = value();
+  else if (a == "--peer-port") over["peer_port"] = static_cast<int>(number(value(), a));
+  else if (a == "--udp-timeout-us") over["udp_timeout_us"] = number(value(), a);
+  else if (a == "--unbalance-kgm") over["unbalance_kg_m"] = number(value(), a);
+  else if (a == "--out") cl.out_path = value();
+  else if (a == "--csv") cl.csv_path = value();
+  else if (a == "--progress") cl.progress = true;
+  else if (a == "--threads") over["threads"] = static_cast<int>(number(value(), a));
+  else if (a == "--seed") over["seed"] = static_cast<int>(number(value(), a));
+  else if (a == "--method") over["method"] = value();
+  else if (a == "--measured") over["measured"] = amb::codec::parse_json(read_file(value(), a));
+  else if (a == "--max-rpm") over["max_rpm"] = number(value(), a);
+  else if (a == "--accel-rpm-s") over["accel_rpm_s"] = number(value(), a);
+  else if (a == "--force-n") over["force_n"] = number(value(), a);
+  else if (a == "--noise-rms-m") over["rig"]["noise_rms_m"] = number(value(), a);
+  else if (a == "--rig-kx-scale") over["rig"]["kx_scale"] = number(value(), a);
+  else if (a == "--rig-ki-scale") over["rig"]["ki_scale"] = number(value(), a);
+  else if (a == "--rig-delay-s") over["rig"]["delay_s"] = number(value(), a);
+  else if (a == "--frequencies") {
+    const auto p = split(value(), ':');
+    if (p.size() != 3) throw UsageError("--frequencies takes START:STOP:N");
+    const json f = {{"start_hz", number(p[0], a)}, {"stop_hz", number(p[1], a)},
+                    {"count", static_cast<int>(number(p[2], a))}};
+    if (cl.cmd == "paper") over["frf"]["frequencies"] = f;
+    else over["frequencies"] = f;
+  }
+  else throw UsageError("unknown option '" + a + "' (see amb --help)");
+}
+
+/// The request the command runs on: the request file with the flags laid
+/// over it, the PID flags applied, and the paper rig where a model command
+/// names no rotor.
+json effective_request(const CommandLine& cl) {
+  json req = cl.req;
+  if (!req.is_object()) throw amb::ConfigError("", "the request must be a JSON object");
+  for (auto it = cl.over.begin(); it != cl.over.end(); ++it) {
+    if (it.key() == "rotor") req.erase("preset");
+    if (it.key() == "preset") req.erase("rotor");
+    req[it.key()] = it.value();
+  }
+  if (!cl.pid_flags.empty()) {
+    // The same gains on every AMB; unspecified ones from the request's first PID or the default.
+    json base;
+    if (req.contains("pid") && !req["pid"].empty()) {
+      base = req["pid"][0];
+    } else {
+      const auto d = amb::design::rotor::paper_rig_pid().front();
+      base = {{"kp", d.kp}, {"ki", d.ki}, {"kd", d.kd}, {"derivative_cutoff_hz", d.derivative_cutoff_hz},
+              {"output_limit", d.output_limit}};
+    }
+    for (auto it = cl.pid_flags.begin(); it != cl.pid_flags.end(); ++it) base[it.key()] = it.value();
+    req["pid"] = json::array({base});  // one entry: the same gains on every AMB
+  }
+  if (cl.cmd != "rig" && !cl.campaign && !req.contains("rotor") && !req.contains("preset") && !req.contains("plant"))
+    req["preset"] = "paper-rig";
+  return req;
+}
+
+/// A campaign through the daemon's run-kind registry, with progress on
+/// stderr when asked for.
+json run_campaign(const std::string& cmd, json req, bool progress) {
+  const amb::codec::RunKind* kind = nullptr;
+  if (cmd == "run") {
+    // A campaign file: {"kind": <run kind>, "params": {...}} (the daemon's POST /api/v1/runs body).
+    if (!req.contains("kind") || !req.at("kind").is_string())
+      throw amb::ConfigError("/kind", "a campaign file names its run kind");
+    kind = amb::codec::find_run_kind(req.at("kind").get<std::string>());
+    if (kind == nullptr) throw amb::ConfigError("/kind", "unknown run kind '" + req.at("kind").get<std::string>() + "'");
+    json params = req.value("params", json::object());
+    req = params;
+  } else {
+    kind = amb::codec::find_run_kind(cmd == "validate" ? "validation" : cmd);
+  }
+  amb::codec::RunContext ctx;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (progress)
+    ctx.progress = [t0](double done, double total) {
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::cerr << "progress " << done << " / " << total;
+      if (done > 0 && total > done) std::cerr << ", eta " << el / done * (total - done) << " s";
+      std::cerr << "\n";
+    };
+  return kind->run(req, ctx);
+}
+
+/// The result to --out (or stdout) and Table 3 to --csv.
+void write_result(const CommandLine& cl, const json& result) {
+  if (!cl.csv_path.empty()) {
+    if (cl.cmd != "paper") throw UsageError("--csv is for the paper command (Table 3)");
+    std::ofstream f(cl.csv_path);
+    if (!f) throw amb::ConfigError("", "--csv: cannot write '" + cl.csv_path + "'");
+    f << amb::codec::table3_csv(result);
+  }
+  if (cl.out_path.empty()) {
+    std::cout << result.dump(2) << "\n";
+  } else {
+    std::ofstream f(cl.out_path);
+    if (!f) throw amb::ConfigError("", "--out: cannot write '" + cl.out_path + "'");
+    f << result.dump(2) << "\n";
+  }
+}
+
+/// Runs the command line (after the usage check); the exit status.
+int run(const std::vector<std::string>& args) {
+  CommandLine cl;
+  cl.cmd = args[0];
+  classify_command(cl);
+  for (size_t i = 1; i < args.size(); ++i) apply_option(args, i, cl);
+  const json req = effective_request(cl);
+  const std::string& cmd = cl.cmd;
+  const json result = cl.campaign ? run_campaign(cmd, req, cl.progress)
+                      : cmd == "rig" ? amb::codec::run_rig(req)
+                      : cl.design    ? amb::codec::run_design_command(cmd, req)
+                                     : amb::codec::run_model_command(cmd, req);
+  write_result(cl, result);
+  if (cmd == "check" && !result.value("stable", false)) return 5;
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -126,156 +314,8 @@ int main(int argc, char** argv) {
     std::cout << kUsage;
     return args.empty() ? 2 : 0;
   }
-  const std::string cmd = args[0];
-  std::string out_path;
   try {
-    bool known = false, design = false;
-    for (const auto& n : amb::codec::model_command_names()) known |= n == cmd;
-    for (const auto& n : amb::codec::design_command_names()) design |= n == cmd;
-    const bool campaign = cmd == "frf" || cmd == "validate" || cmd == "runup" || cmd == "step-test" || cmd == "paper" ||
-                          cmd == "run";
-    known |= design || cmd == "rig" || campaign;
-    std::string csv_path;
-    bool progress = false;
-    if (!known) throw UsageError("unknown command '" + cmd + "' (see amb --help)");
-    json req = json::object();
-    json over = json::object();
-    json pid_flags = json::object();
-    for (size_t i = 1; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-        return args[++i];
-      };
-      if (a == "--request") req = amb::codec::parse_json(read_file(value(), a));
-      else if (a == "--rotor") over["rotor"] = amb::codec::parse_json(read_file(value(), a));
-      else if (a == "--preset") over["preset"] = value();
-      else if (a == "--boundary") over["boundary"] = value();
-      else if (a == "--speed-rpm") over["speed_rpm"] = number(value(), a);
-      else if (a == "--count") over["count"] = static_cast<int>(number(value(), a));
-      else if (a == "--shapes") over["shapes"] = true;
-      else if (a == "--branches") over["branches"] = static_cast<int>(number(value(), a));
-      else if (a == "--basis") over["basis_modes"] = static_cast<int>(number(value(), a));
-      else if (a == "--modes") over["n_modes"] = static_cast<int>(number(value(), a));
-      else if (a == "--zeta") over["flexible_zeta"] = number(value(), a);
-      else if (a == "--force-at") over["force_positions_m"].push_back(number(value(), a));
-      else if (a == "--speeds") {
-        const auto p = split(value(), ':');
-        if (p.size() != 3) throw UsageError("--speeds takes FROM:TO:N");
-        over["speed_range"] = {{"from_rpm", number(p[0], a)}, {"to_rpm", number(p[1], a)},
-                               {"count", static_cast<int>(number(p[2], a))}};
-      } else if (a == "--unbalance") {
-        const auto p = split(value(), ':');
-        if (p.size() < 2 || p.size() > 3) throw UsageError("--unbalance takes POS_M:ME_KGM[:PHASE_DEG]");
-        json u = {{"position_m", number(p[0], a)}, {"mass_eccentricity_kg_m", number(p[1], a)}};
-        if (p.size() == 3) u["phase_deg"] = number(p[2], a);
-        over["unbalance"].push_back(u);
-      } else if (a == "--op-range") {
-        const auto p = split(value(), ':');
-        if (p.size() != 2) throw UsageError("--op-range takes MIN:MAX");
-        over["operating_range_rpm"] = {number(p[0], a), number(p[1], a)};
-      } else if (a == "--controller") over["controller"] = amb::codec::parse_json(read_file(value(), a));
-      else if (a == "--plant") over["plant"] = amb::codec::parse_json(read_file(value(), a));
-      else if (a == "--lqg") over["lqg"]["preset"] = value();
-      else if (a == "--reduced-order") over["lqg"]["reduced_order"] = static_cast<int>(number(value(), a));
-      else if (a == "--delay-samples") over["loop"]["computation_delay_samples"] = number(value(), a);
-      else if (a == "--kp" || a == "--ki" || a == "--kd") pid_flags[a.substr(2)] = number(value(), a);
-      else if (a == "--seconds") over["seconds"] = number(value(), a);
-      else if (a == "--mode") over["mode"] = value();
-      else if (a == "--engine") over["engine"] = value();
-      else if (a == "--io") over["io"] = value();
-      else if (a == "--peer-port") over["peer_port"] = static_cast<int>(number(value(), a));
-      else if (a == "--udp-timeout-us") over["udp_timeout_us"] = number(value(), a);
-      else if (a == "--unbalance-kgm") over["unbalance_kg_m"] = number(value(), a);
-      else if (a == "--out") out_path = value();
-      else if (a == "--csv") csv_path = value();
-      else if (a == "--progress") progress = true;
-      else if (a == "--threads") over["threads"] = static_cast<int>(number(value(), a));
-      else if (a == "--seed") over["seed"] = static_cast<int>(number(value(), a));
-      else if (a == "--method") over["method"] = value();
-      else if (a == "--measured") over["measured"] = amb::codec::parse_json(read_file(value(), a));
-      else if (a == "--max-rpm") over["max_rpm"] = number(value(), a);
-      else if (a == "--accel-rpm-s") over["accel_rpm_s"] = number(value(), a);
-      else if (a == "--force-n") over["force_n"] = number(value(), a);
-      else if (a == "--noise-rms-m") over["rig"]["noise_rms_m"] = number(value(), a);
-      else if (a == "--rig-kx-scale") over["rig"]["kx_scale"] = number(value(), a);
-      else if (a == "--rig-ki-scale") over["rig"]["ki_scale"] = number(value(), a);
-      else if (a == "--rig-delay-s") over["rig"]["delay_s"] = number(value(), a);
-      else if (a == "--frequencies") {
-        const auto p = split(value(), ':');
-        if (p.size() != 3) throw UsageError("--frequencies takes START:STOP:N");
-        const json f = {{"start_hz", number(p[0], a)}, {"stop_hz", number(p[1], a)},
-                        {"count", static_cast<int>(number(p[2], a))}};
-        if (cmd == "paper") over["frf"]["frequencies"] = f;
-        else over["frequencies"] = f;
-      }
-      else throw UsageError("unknown option '" + a + "' (see amb --help)");
-    }
-    if (!req.is_object()) throw amb::ConfigError("", "the request must be a JSON object");
-    for (auto it = over.begin(); it != over.end(); ++it) {
-      if (it.key() == "rotor") req.erase("preset");
-      if (it.key() == "preset") req.erase("rotor");
-      req[it.key()] = it.value();
-    }
-    if (!pid_flags.empty()) {
-      // The same gains on every AMB; unspecified ones from the request's first PID or the default.
-      json base;
-      if (req.contains("pid") && !req["pid"].empty()) {
-        base = req["pid"][0];
-      } else {
-        const auto d = amb::design::rotor::paper_rig_pid().front();
-        base = {{"kp", d.kp}, {"ki", d.ki}, {"kd", d.kd}, {"derivative_cutoff_hz", d.derivative_cutoff_hz},
-                {"output_limit", d.output_limit}};
-      }
-      for (auto it = pid_flags.begin(); it != pid_flags.end(); ++it) base[it.key()] = it.value();
-      req["pid"] = json::array({base});  // one entry: the same gains on every AMB
-    }
-    if (cmd != "rig" && !campaign && !req.contains("rotor") && !req.contains("preset") && !req.contains("plant"))
-      req["preset"] = "paper-rig";
-    json result;
-    if (campaign) {
-      const amb::codec::RunKind* kind = nullptr;
-      if (cmd == "run") {
-        // A campaign file: {"kind": <run kind>, "params": {...}} (the daemon's POST /api/v1/runs body).
-        if (!req.contains("kind") || !req.at("kind").is_string())
-          throw amb::ConfigError("/kind", "a campaign file names its run kind");
-        kind = amb::codec::find_run_kind(req.at("kind").get<std::string>());
-        if (kind == nullptr) throw amb::ConfigError("/kind", "unknown run kind '" + req.at("kind").get<std::string>() + "'");
-        json params = req.value("params", json::object());
-        req = params;
-      } else {
-        kind = amb::codec::find_run_kind(cmd == "validate" ? "validation" : cmd);
-      }
-      amb::codec::RunContext ctx;
-      const auto t0 = std::chrono::steady_clock::now();
-      if (progress)
-        ctx.progress = [t0](double done, double total) {
-          const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          std::cerr << "progress " << done << " / " << total;
-          if (done > 0 && total > done) std::cerr << ", eta " << el / done * (total - done) << " s";
-          std::cerr << "\n";
-        };
-      result = kind->run(req, ctx);
-    } else {
-      result = cmd == "rig" ? amb::codec::run_rig(req)
-               : design     ? amb::codec::run_design_command(cmd, req)
-                            : amb::codec::run_model_command(cmd, req);
-    }
-    if (!csv_path.empty()) {
-      if (cmd != "paper") throw UsageError("--csv is for the paper command (Table 3)");
-      std::ofstream f(csv_path);
-      if (!f) throw amb::ConfigError("", "--csv: cannot write '" + csv_path + "'");
-      f << amb::codec::table3_csv(result);
-    }
-    if (out_path.empty()) {
-      std::cout << result.dump(2) << "\n";
-    } else {
-      std::ofstream f(out_path);
-      if (!f) throw amb::ConfigError("", "--out: cannot write '" + out_path + "'");
-      f << result.dump(2) << "\n";
-    }
-    if (cmd == "check" && !result.value("stable", false)) return 5;
-    return 0;
+    return run(args);
   } catch (const UsageError& e) {
     problem("Bad command line", e.what(), "", 400);
     return 2;
