@@ -11,17 +11,16 @@ namespace amb::model {
 
 const char* to_string(Whirl w) {
   switch (w) {
-    case Whirl::Forward: return "forward";
-    case Whirl::Backward: return "backward";
-    case Whirl::Mixed: return "mixed";
-    case Whirl::None: return "none";
+    case Whirl::kForward: return "forward";
+    case Whirl::kBackward: return "backward";
+    case Whirl::kMixed: return "mixed";
+    case Whirl::kNone: return "none";
   }
   return "none";
 }
 
 namespace {
 
-constexpr double kRpmToRad = 2.0 * kPi / 60.0;
 
 Whirl classify(const FemModel& m, const CVec& shape) {
   double num = 0, den = 0;
@@ -30,9 +29,9 @@ Whirl classify(const FemModel& m, const CVec& shape) {
     num += 2.0 * std::imag(X * std::conj(Y));
     den += std::norm(X) + std::norm(Y);
   }
-  if (den <= 0) return Whirl::Mixed;
+  if (den <= 0) return Whirl::kMixed;
   const double d = num / den;
-  return d > 0.05 ? Whirl::Forward : (d < -0.05 ? Whirl::Backward : Whirl::Mixed);
+  return d > 0.05 ? Whirl::kForward : (d < -0.05 ? Whirl::kBackward : Whirl::kMixed);
 }
 
 // Modes of M q'' + D q' + K q = 0 given in a basis T (q = T r). Shapes are
@@ -127,7 +126,7 @@ DampedMode make_mode(const FemModel& m, cdouble l, CVec s) {
   s.cwiseAbs().maxCoeff(&imax);
   if (std::abs(s(imax)) > 0) s /= s(imax);
   d.shape = std::move(s);
-  d.whirl = d.eigenvalue.imag() == 0.0 ? Whirl::None : classify(m, d.shape);
+  d.whirl = d.eigenvalue.imag() == 0.0 ? Whirl::kNone : classify(m, d.shape);
   return d;
 }
 
@@ -150,13 +149,13 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
   std::vector<std::vector<Whirl>> whirls(nb);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (size_t s = 0; s < ns; ++s) {
-    double w = speeds_rpm[s] * kRpmToRad;
+    double w = rpm_to_rad_s(speeds_rpm[s]);
     // At standstill forward and backward whirl are degenerate and the solver
     // returns an arbitrary basis of each pair, which the MAC tracking cannot
     // follow. Evaluate the first point a hair above zero instead (1e-6 of
     // the next speed): the pair splits into its whirl shapes while the
     // frequencies move by a relative ~1e-8.
-    if (s == 0 && w == 0.0 && ns > 1) w = 1e-6 * speeds_rpm[1] * kRpmToRad;
+    if (s == 0 && w == 0.0 && ns > 1) w = rpm_to_rad_s(1e-6 * speeds_rpm[1]);
     auto all = modes_at(w);
     std::sort(all.begin(), all.end(), [](const DampedMode& a, const DampedMode& c) {
       return a.damped_freq_hz < c.damped_freq_hz;
@@ -199,12 +198,12 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
   for (size_t k = 0; k < nb; ++k) {
     int f = 0, bw = 0;
     for (Whirl x : whirls[k]) {
-      f += x == Whirl::Forward;
-      bw += x == Whirl::Backward;
+      f += x == Whirl::kForward;
+      bw += x == Whirl::kBackward;
     }
     const int n = static_cast<int>(whirls[k].size());
     auto& br = res.branches[k];
-    br.whirl = n == 0 ? Whirl::Mixed : (2 * f > n ? Whirl::Forward : (2 * bw > n ? Whirl::Backward : Whirl::Mixed));
+    br.whirl = n == 0 ? Whirl::kMixed : (2 * f > n ? Whirl::kForward : (2 * bw > n ? Whirl::kBackward : Whirl::kMixed));
     for (size_t s = 1; s < ns; ++s) {
       const double g0 = br.freq_hz[s - 1] - speeds_rpm[s - 1] / 60.0;
       const double g1 = br.freq_hz[s] - speeds_rpm[s] / 60.0;
@@ -255,7 +254,7 @@ UnbalanceResponse unbalance_response(const FemModel& m, Boundary b, const std::v
   const Mat K = m.K(b), C = m.C(b);
   const cdouble I(0.0, 1.0);
   for (double rpm : speeds_rpm) {
-    const double w = rpm * kRpmToRad;
+    const double w = rpm_to_rad_s(rpm);
     const CMat Z = (K - w * w * m.M).cast<cdouble>() + I * w * (C + w * m.G).cast<cdouble>();
     CVec F = CVec::Zero(m.n_dof());
     for (const auto& u : unb) {

@@ -10,7 +10,7 @@
 namespace amb::design::rotor {
 
 namespace {
-constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
 
 void finite_positive(double v, const char* field) {
   if (!(v > 0) || !std::isfinite(v)) throw ConfigError(field, "must be a finite number > 0");
@@ -166,7 +166,7 @@ struct ProjectedRotor {
   Eigen::LLT<Mat> llt;
 
   ProjectedRotor(const model::FemModel& m, int basis_modes) {
-    const auto b = model::Boundary::AmbLevitated;
+    const auto b = model::Boundary::kAmbLevitated;
     T = model::pseudo_modal_basis(m, b, basis_modes);
     Mr = T.transpose() * m.M * T;
     Kr = T.transpose() * m.K(b) * T;
@@ -268,7 +268,7 @@ std::vector<PidAxis> paper_rig_pid() {
   p.derivative_cutoff_hz = 2000.0;
   p.output_limit = 2.0;
   p.ts_s = 1e-4;
-  p.derivative = DerivativeDiscretization::Tustin;
+  p.derivative = DerivativeDiscretization::kTustin;
   return {p, p};
 }
 
