@@ -1,9 +1,9 @@
 cmake_minimum_required(VERSION 3.25)
 project(amb_rig VERSION 0.1.0 LANGUAGES C CXX Fortran)
 
-# The layering rule of docs/ARCHITECTURE.md: the numerical core (rt/ except
-# rt/tools) links only Eigen, SLICOT/LAPACK and SUNDIALS. JSON lives in
-# rt/tools (codecs + CLI) and daemon/; Asio/Beast and SQLite only in daemon/.
+# The layering rule of docs/ARCHITECTURE.md: rt/ (the real-time layer) and
+# numerics/ link only Eigen, SLICOT/LAPACK and SUNDIALS. JSON lives in app/
+# (codecs), cli/ and daemon/; Asio/Beast and SQLite only in daemon/.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -53,7 +53,9 @@ function(amb_module name dir)
 endfunction()
 
 add_subdirectory(rt)
+add_subdirectory(numerics)
 add_subdirectory(app)
+add_subdirectory(cli)
 option(AMB_BUILD_DAEMON "Build the supervisory daemon ambd" ON)
 if(AMB_BUILD_DAEMON)
   add_subdirectory(daemon)

@@ -6,9 +6,9 @@
 #include <sstream>
 
 #include "rt/core/error.hpp"
-#include "rt/design/checks.hpp"
-#include "rt/design/interconnect.hpp"
-#include "rt/design/rotor/rotor_plant.hpp"
+#include "numerics/design/checks.hpp"
+#include "numerics/design/interconnect.hpp"
+#include "numerics/design/rotor/rotor_plant.hpp"
 
 namespace amb::app {
 

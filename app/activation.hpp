@@ -37,7 +37,7 @@
 
 #include "app/rig_profile.hpp"
 #include "rt/core/types.hpp"
-#include "rt/tools/codec/design_commands.hpp"
+#include "app/codec/design_commands.hpp"
 
 namespace amb::app {
 

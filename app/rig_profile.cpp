@@ -1,10 +1,10 @@
 #include "app/rig_profile.hpp"
 
 #include "rt/core/error.hpp"
-#include "rt/model/presets.hpp"
+#include "numerics/model/presets.hpp"
 #include "rt/plant/modal_system.hpp"
-#include "rt/tools/codec/model_json.hpp"
-#include "rt/tools/codec/schema.hpp"
+#include "app/codec/model_json.hpp"
+#include "app/codec/schema.hpp"
 
 namespace amb::app {
 

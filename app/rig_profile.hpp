@@ -17,9 +17,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "rt/design/rotor/rotor_plant.hpp"
-#include "rt/model/fem.hpp"
-#include "rt/model/rotor.hpp"
+#include "numerics/design/rotor/rotor_plant.hpp"
+#include "numerics/model/fem.hpp"
+#include "numerics/model/rotor.hpp"
 
 namespace amb::app {
 
@@ -40,7 +40,7 @@ struct RigProfile {
   [[nodiscard]] model::FemModel fem() const;
 };
 
-/// The nominal paper rig (rt/model/presets.hpp, docs/PAPER_RIG.md).
+/// The nominal paper rig (numerics/model/presets.hpp, docs/PAPER_RIG.md).
 RigProfile paper_rig_profile();
 
 /// From JSON (schema rig_profile): {"name", "preset" | "rotor", "kx_scale", "ki_scale",

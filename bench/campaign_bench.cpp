@@ -12,14 +12,14 @@
 //    error)^2, since the noise error falls as 1/sqrt(record length).
 #include <benchmark/benchmark.h>
 
-#include "rt/campaign/frf_campaign.hpp"
-#include "rt/campaign/rig_validation.hpp"
-#include "rt/campaign/runup.hpp"
-#include "rt/design/rotor/rotor_plant.hpp"
-#include "rt/ident/excitation.hpp"
-#include "rt/model/fem.hpp"
-#include "rt/model/presets.hpp"
-#include "rt/tools/codec/rig_command.hpp"
+#include "numerics/campaign/frf_campaign.hpp"
+#include "numerics/campaign/rig_validation.hpp"
+#include "numerics/campaign/runup.hpp"
+#include "numerics/design/rotor/rotor_plant.hpp"
+#include "numerics/ident/excitation.hpp"
+#include "numerics/model/fem.hpp"
+#include "numerics/model/presets.hpp"
+#include "app/codec/rig_command.hpp"
 
 namespace {
 

@@ -9,9 +9,9 @@
 #include <cmath>
 #include <random>
 
-#include "rt/design/checks.hpp"
-#include "rt/design/discretize.hpp"
-#include "rt/design/lqg.hpp"
+#include "numerics/design/checks.hpp"
+#include "numerics/design/discretize.hpp"
+#include "numerics/design/lqg.hpp"
 
 namespace {
 

@@ -3,9 +3,9 @@
 // before the feature splits).
 #include <benchmark/benchmark.h>
 
-#include "rt/model/analysis.hpp"
-#include "rt/model/fem.hpp"
-#include "rt/model/presets.hpp"
+#include "numerics/model/analysis.hpp"
+#include "numerics/model/fem.hpp"
+#include "numerics/model/presets.hpp"
 
 namespace {
 

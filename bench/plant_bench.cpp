@@ -7,8 +7,8 @@
 #include <array>
 #include <cmath>
 
-#include "rt/model/fem.hpp"
-#include "rt/model/presets.hpp"
+#include "numerics/model/fem.hpp"
+#include "numerics/model/presets.hpp"
 #include "rt/plant/linear_plant.hpp"
 
 namespace {

@@ -4,12 +4,12 @@
 // planes) in parallel + interlocks + telemetry push. As fast as possible.
 #include <benchmark/benchmark.h>
 
-#include "rt/design/rotor/paper_lqg.hpp"
+#include "numerics/design/rotor/paper_lqg.hpp"
 #include "rt/io/sim_backend.hpp"
 #include "rt/loop/loop.hpp"
-#include "rt/model/fem.hpp"
-#include "rt/model/presets.hpp"
-#include "rt/tools/codec/rig_command.hpp"
+#include "numerics/model/fem.hpp"
+#include "numerics/model/presets.hpp"
+#include "app/codec/rig_command.hpp"
 
 namespace {
 

@@ -19,6 +19,9 @@ WORKDIR /src
 COPY CMakeLists.txt ./
 COPY cmake cmake
 COPY rt rt
+COPY numerics numerics
+COPY app app
+COPY cli cli
 COPY daemon daemon
 COPY schema schema
 COPY migrations migrations
@@ -28,7 +31,7 @@ COPY bench bench
 RUN cmake -S . -B /build -DCMAKE_BUILD_TYPE=Release -DAMB_BUILD_TESTS=OFF -DAMB_BUILD_BENCH=OFF -DAMB_WERROR=OFF \
     && cmake --build /build -j"$(nproc)" --target ambd amb \
     && install -D -m 0755 /build/daemon/ambd /out/usr/local/bin/ambd \
-    && install -D -m 0755 /build/rt/amb /out/usr/local/bin/amb \
+    && install -D -m 0755 /build/cli/amb /out/usr/local/bin/amb \
     && mkdir -p /out/usr/local/share/amb && cp -r web migrations schema /out/usr/local/share/amb/
 
 FROM ${BASE}

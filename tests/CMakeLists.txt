@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One test executable per source folder: tests/unit/<path>/*_test.cpp mirrors
-# <path>/ of the source tree (rt/model/fem.hpp <-> tests/unit/rt/model/fem_test.cpp).
+# <path>/ of the source tree (numerics/model/fem.hpp <-> tests/unit/numerics/model/fem_test.cpp).
 function(amb_unit_tests name dir)
   file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${dir}/*_test.cpp)
   if(NOT _srcs)
@@ -27,17 +27,17 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/support/counting_allocator.cpp)
 endif()
 
 amb_unit_tests(test_core rt/core amb_core)
-amb_unit_tests(test_model rt/model amb_model)
-amb_unit_tests(test_design rt/design amb_design)
-amb_unit_tests(test_rotor_design rt/design/rotor amb_rotor_design)
+amb_unit_tests(test_model numerics/model amb_model)
+amb_unit_tests(test_design numerics/design amb_design)
+amb_unit_tests(test_rotor_design numerics/design/rotor amb_rotor_design)
 amb_unit_tests(test_bridge rt/bridge amb_bridge amb_test_support)
 amb_unit_tests(test_control rt/control amb_control amb_test_support)
 amb_unit_tests(test_plant rt/plant amb_plant amb_test_support)
 amb_unit_tests(test_loop rt/loop amb_loop amb_test_support)
 amb_unit_tests(test_io rt/io amb_io amb_test_support)
-amb_unit_tests(test_ident rt/ident amb_ident)
-amb_unit_tests(test_campaign rt/campaign amb_campaign amb_codec amb_test_support)
-amb_unit_tests(test_tools rt/tools amb_codec)
+amb_unit_tests(test_ident numerics/ident amb_ident)
+amb_unit_tests(test_campaign numerics/campaign amb_campaign amb_codec amb_test_support)
+amb_unit_tests(test_codec app/codec amb_codec)
 amb_unit_tests(test_app app amb_app)
 
 # The CLI, end to end: each case runs the real binary on a JSON file.
@@ -49,11 +49,12 @@ foreach(c ${_cli_cases})
   set_tests_properties(cli.${n} PROPERTIES LABELS cli)
 endforeach()
 
-# Layering: the numerical core must not link JSON, network or database code.
+# Layering: rt/ and numerics/ include no JSON, network or database code, and
+# numerics/ no I/O.
 add_test(NAME layering.core_has_no_json_or_net COMMAND ${CMAKE_COMMAND}
   -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 
-# Style: no function over 120 lines and no file over 600 in rt/ and daemon/
+# Style: no function over 120 lines and no file over 600 in the C++ sources
 # (tests, schemas and vendored code excepted). Report-only: it prints the
 # offenders and passes; AMB_STYLE_STRICT=1 in the environment makes it fail.
 find_package(Python3 COMPONENTS Interpreter)

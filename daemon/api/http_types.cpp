@@ -3,7 +3,7 @@
 #include <cctype>
 
 #include "rt/core/error.hpp"
-#include "rt/tools/codec/schema.hpp"
+#include "app/codec/schema.hpp"
 
 namespace amb::daemon {
 

@@ -10,10 +10,10 @@
 #include "daemon/api/request_params.hpp"
 #include "daemon/api/token_routes.hpp"
 #include "rt/core/error.hpp"
-#include "rt/tools/codec/design_commands.hpp"
-#include "rt/tools/codec/model_commands.hpp"
-#include "rt/tools/codec/model_json.hpp"
-#include "rt/tools/codec/schema.hpp"
+#include "app/codec/design_commands.hpp"
+#include "app/codec/model_commands.hpp"
+#include "app/codec/model_json.hpp"
+#include "app/codec/schema.hpp"
 
 namespace amb::daemon {
 

@@ -44,8 +44,8 @@
 #include "daemon/app/token_cli.hpp"
 #include "daemon/net/http_server.hpp"
 #include "rt/core/error.hpp"
-#include "rt/tools/codec/design_commands.hpp"
-#include "rt/tools/codec/schema.hpp"
+#include "app/codec/design_commands.hpp"
+#include "app/codec/schema.hpp"
 
 using namespace amb::daemon;
 using nlohmann::json;

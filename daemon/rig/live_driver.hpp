@@ -1,4 +1,4 @@
-// A campaign on the live rig: the RigDriver (rt/campaign/rig_driver.hpp) over
+// A campaign on the live rig: the RigDriver (numerics/campaign/rig_driver.hpp) over
 // the daemon's real-time loop, on the simulated rig or on hardware over UDP.
 //
 // The campaign thread commands the loop through LiveRig (speed set-point and
@@ -18,7 +18,7 @@
 #include <memory>
 
 #include "daemon/rig/live_rig.hpp"
-#include "rt/campaign/rig_driver.hpp"
+#include "numerics/campaign/rig_driver.hpp"
 
 namespace amb::daemon {
 

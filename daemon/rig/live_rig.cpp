@@ -5,14 +5,14 @@
 #include <vector>
 
 #include "rt/core/error.hpp"
-#include "rt/design/rotor/rotor_plant.hpp"
+#include "numerics/design/rotor/rotor_plant.hpp"
 #include "rt/io/sim_backend.hpp"
 #include "rt/io/udp_backend.hpp"
-#include "rt/model/fem.hpp"
-#include "rt/tools/codec/campaign_commands.hpp"
-#include "rt/tools/codec/model_commands.hpp"
-#include "rt/tools/codec/rig_command.hpp"
-#include "rt/tools/codec/schema.hpp"
+#include "numerics/model/fem.hpp"
+#include "app/codec/campaign_commands.hpp"
+#include "app/codec/model_commands.hpp"
+#include "app/codec/rig_command.hpp"
+#include "app/codec/schema.hpp"
 
 namespace amb::daemon {
 

@@ -1,6 +1,6 @@
 // The live rig: the 10 kHz loop the daemon supervises, always running.
 //
-// Wiring is that of `amb rig` (rt/tools/codec/rig_command.cpp): a RigLoop on
+// Wiring is that of `amb rig` (app/codec/rig_command.cpp): a RigLoop on
 // a SimBackend playing the paper rig (speed follows the loop's speed
 // command) or on the UdpBackend, the paper PID as the safe controller, swaps
 // offered through the loop's mailbox, and a consumer thread draining the
@@ -43,7 +43,7 @@
 #include "daemon/stream/hub.hpp"
 #include "rt/bridge/spsc_ring.hpp"
 #include "rt/loop/loop.hpp"
-#include "rt/tools/codec/design_commands.hpp"
+#include "app/codec/design_commands.hpp"
 
 namespace amb::daemon {
 

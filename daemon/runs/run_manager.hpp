@@ -76,7 +76,7 @@
 #include "daemon/runs/fault_watch.hpp"
 #include "daemon/storage/store.hpp"
 #include "daemon/stream/hub.hpp"
-#include "rt/tools/codec/runs.hpp"
+#include "app/codec/runs.hpp"
 
 namespace amb::daemon {
 

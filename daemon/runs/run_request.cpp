@@ -10,9 +10,9 @@
 #include "daemon/api/limits.hpp"
 #include "daemon/runs/run_manager.hpp"
 #include "rt/core/error.hpp"
-#include "rt/tools/codec/campaign_config.hpp"
-#include "rt/tools/codec/frf_json.hpp"
-#include "rt/tools/codec/schema.hpp"
+#include "app/codec/campaign_config.hpp"
+#include "app/codec/frf_json.hpp"
+#include "app/codec/schema.hpp"
 
 namespace amb::daemon {
 

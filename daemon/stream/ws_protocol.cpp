@@ -2,7 +2,7 @@
 
 #include "daemon/api/http_types.hpp"
 #include "rt/core/error.hpp"
-#include "rt/tools/codec/schema.hpp"
+#include "app/codec/schema.hpp"
 
 namespace amb::daemon {
 

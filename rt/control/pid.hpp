@@ -125,7 +125,7 @@ inline PidParams make_pid_params(const PidConfig& cfg) {
     a.kd = c.kd_A_s_per_m;
     if (c.tustin_derivative) {
       // s/(1 + s tau) by Tustin: the same recursion with other coefficients
-      // (rt/design/pid.hpp documents both; design and RT must agree).
+      // (numerics/design/pid.hpp documents both; design and RT must agree).
       if (!(cfg.ts_s < 2.0 * tau)) throw ConfigError(at + "derivative_cutoff_hz", "Tustin needs the cutoff below 1/(pi T)");
       a.rate_a = (2.0 * tau - cfg.ts_s) / (2.0 * tau + cfg.ts_s);
       a.rate_b = 2.0 / (2.0 * tau + cfg.ts_s);

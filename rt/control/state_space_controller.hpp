@@ -5,7 +5,7 @@
 //
 // n <= kMaxStates states, ny <= kMaxIo inputs (measurements, m), nu <= kMaxIo
 // outputs (currents, A). This is the shape of the paper's LQG controller
-// (estimator + state feedback, already discretised by rt/design), running in
+// (estimator + state feedback, already discretised by numerics/design), running in
 // parallel with the PID (parallel.hpp).
 //
 // Storage is Eigen's bounded dynamic type (Dynamic rows/cols, fixed maximum):

@@ -3,7 +3,7 @@
 // SI throughout (rad/s for speeds); rpm appears only at the edges (requests,
 // reports, speed tables configured in rpm), and converts here, in one place,
 // so that every layer rounds a speed the same way. Header-only and free of
-// Eigen, so that light headers (rt/ident/sine_fit.hpp) can use it.
+// Eigen, so that light headers (numerics/ident/sine_fit.hpp) can use it.
 #pragma once
 
 namespace amb {

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "rt/core/error.hpp"
-#include "rt/model/fem.hpp"
+#include "numerics/model/fem.hpp"
 #include "rt/plant/modal_system.hpp"
 
 namespace amb::io {

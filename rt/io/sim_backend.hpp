@@ -31,7 +31,7 @@
 #include <memory>
 
 #include "rt/loop/io_backend.hpp"
-#include "rt/model/rotor.hpp"
+#include "numerics/model/rotor.hpp"
 #include "rt/plant/linear_plant.hpp"
 #include "rt/plant/nonlinear_plant.hpp"
 #include "rt/plant/sensor_actuator.hpp"

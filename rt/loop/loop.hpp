@@ -39,7 +39,7 @@
 //  - invalid data: a backend error or a non-finite displacement or current;
 //  - the controller returning an error status.
 //
-// Test excitation (the FRF campaigns of rt/campaign): the command may carry an
+// Test excitation (the FRF campaigns of numerics/campaign): the command may carry an
 // Excitation, added to one axis's control current after the controller, only
 // while levitating (never in kConfigured or kFault). A sine is evaluated from
 // the tick index, A sin(2 pi f (k - k0) T + phi), so its phase does not drift

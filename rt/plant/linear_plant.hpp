@@ -16,7 +16,7 @@
 //
 // The exponential of the augmented matrix [[A, B, E], [0, 0, 0], [0, 0, S]] h
 // gives e^{Ah}, the ZOH input integrals and the exact response to sinusoids
-// over the tick in one go (the same construction as rt/design/discretize.hpp,
+// over the tick in one go (the same construction as numerics/design/discretize.hpp,
 // done here directly with Eigen's MatrixFunctions so that the plant does not
 // depend on the design module's internals). A fractional transport delay f T
 // splits the hold: x+ = e^{AT} x + Gamma(T - fT) u[k-d] + e^{A(T - fT)}

@@ -15,7 +15,7 @@
 // Keeping the engines on this description lets the tests check them against
 // closed forms and then run the identical code on the rotor.
 //
-// Rotor projection (pseudo-modal method, rt/model/analysis.hpp): T holds the
+// Rotor projection (pseudo-modal method, numerics/model/analysis.hpp): T holds the
 // undamped planar modes of each plane whose natural frequency lies below the
 // cutoff (the unstable AMB modes, reported with negative frequency, are always
 // kept), x plane and y plane, laid out in the global DOF order; M, K, C and G
@@ -47,7 +47,7 @@
 #include <vector>
 
 #include "rt/core/types.hpp"
-#include "rt/model/fem.hpp"
+#include "numerics/model/fem.hpp"
 
 namespace amb::plant {
 

@@ -9,7 +9,7 @@
 // Model. The modal system is the pseudo-modal projection WITHOUT the AMB
 // open-loop stiffness (rotor_modal_system(fem, cutoff, false): structure +
 // coupling + linear bearings define the basis), and every actuator channel
-// adds its differential magnet force (rt/model/amb.hpp)
+// adds its differential magnet force (numerics/model/amb.hpp)
 //   f = k [(i0 + i)^2 / (g0 - x)^2 - (i0 - i)^2 / (g0 + x)^2],
 // at the actuator displacement x = a_c r, with i the coil current. The
 // spin speed inside a tick is the linear ramp Omega(t) and enters C + Omega(t) G
@@ -38,8 +38,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "rt/model/amb.hpp"
-#include "rt/model/rotor.hpp"
+#include "numerics/model/amb.hpp"
+#include "numerics/model/rotor.hpp"
 #include "rt/plant/plant_layout.hpp"
 
 namespace amb::plant {

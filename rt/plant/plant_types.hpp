@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "rt/control/step_status.hpp"
-#include "rt/model/analysis.hpp"
+#include "numerics/model/analysis.hpp"
 #include "rt/plant/modal_system.hpp"
 
 namespace amb::plant {

@@ -16,7 +16,7 @@
 #include "daemon/api/http_types.hpp"
 #include "daemon/api/limits.hpp"
 #include "rt/core/error.hpp"
-#include "rt/tools/codec/schema.hpp"
+#include "app/codec/schema.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;

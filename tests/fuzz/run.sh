@@ -5,7 +5,7 @@
 # not modified). Prints the executions of each target and the total.
 #
 # The targets compile only the pure request path (daemon/api/http_types,
-# csv, limits, edge_policy, daemon/stream/ws_protocol, rt/tools/codec/schema.cpp and the
+# csv, limits, edge_policy, daemon/stream/ws_protocol, app/codec/schema.cpp and the
 # embedded schemas), so the build needs no other library and takes well under
 # two minutes.
 #
@@ -23,7 +23,7 @@ mkdir -p "$OUT/gen" "$OUT/obj"
 cmake -DOUT="$OUT/gen/schemas.cpp" -DSCHEMA_DIR="$SRC/schema" -P "$SRC/cmake/embed_schemas.cmake"
 FLAGS=(-std=c++20 -O1 -g -fsanitize=fuzzer-no-link,address -I"$SRC")
 COMMON=(daemon/api/http_types.cpp daemon/api/csv.cpp daemon/api/limits.cpp daemon/api/edge_policy.cpp
-        daemon/stream/ws_protocol.cpp rt/tools/codec/schema.cpp)
+        daemon/stream/ws_protocol.cpp app/codec/schema.cpp)
 start=$(date +%s)
 objs=()
 pids=()

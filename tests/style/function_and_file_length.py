@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Style check: no function over 120 lines, no file over 600 lines.
 
-Scope: the C++ sources (.cpp, .hpp, .h, .cc) of rt/ and daemon/, tests,
+Scope: the C++ sources (.cpp, .hpp, .h, .cc) of rt/, numerics/, app/, cli/ and daemon/, tests,
 schemas and vendored code excepted (see is_checked). A function's length is
 counted from the line of its signature's first token to the line of its
 closing brace, both included; lambdas and local classes count towards the
@@ -29,7 +29,7 @@ import sys
 
 MAX_FUNCTION = 120
 MAX_FILE = 600
-ROOTS = ("rt", "daemon")
+ROOTS = ("rt", "numerics", "app", "cli", "daemon")
 EXTENSIONS = (".cpp", ".hpp", ".h", ".cc")
 EXCLUDED_PARTS = ("/tests/", "/test/", "/vendor/", "/third_party/", "/schema/", "/generated/")
 

@@ -11,7 +11,7 @@
 #include <optional>
 
 #include "app/activation.hpp"
-#include "rt/design/checks.hpp"
+#include "numerics/design/checks.hpp"
 
 namespace amb::testing {
 

@@ -9,12 +9,12 @@
 
 #include <cmath>
 
-#include "rt/campaign/rig_session.hpp"
-#include "rt/design/checks.hpp"
-#include "rt/design/pid.hpp"
+#include "numerics/campaign/rig_session.hpp"
+#include "numerics/design/checks.hpp"
+#include "numerics/design/pid.hpp"
 #include "rt/io/sim_backend.hpp"
-#include "rt/tools/codec/campaign_commands.hpp"
-#include "rt/tools/codec/rig_command.hpp"
+#include "app/codec/campaign_commands.hpp"
+#include "app/codec/rig_command.hpp"
 #include "tests/support/marginal_pid.hpp"
 
 namespace amb::app {

@@ -17,7 +17,7 @@
 #include <thread>
 
 #include "daemon/api/router.hpp"
-#include "rt/tools/codec/design_commands.hpp"
+#include "app/codec/design_commands.hpp"
 
 namespace amb::daemon::test {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "rt/io/sim_backend.hpp"
-#include "rt/model/presets.hpp"
+#include "numerics/model/presets.hpp"
 #include "tests/support/counting_allocator.hpp"
 
 namespace amb::io {

@@ -9,7 +9,7 @@
 #include <cmath>
 
 #include "rt/io/sim_backend.hpp"
-#include "rt/model/presets.hpp"
+#include "numerics/model/presets.hpp"
 #include "tests/support/counting_allocator.hpp"
 
 namespace amb::io {

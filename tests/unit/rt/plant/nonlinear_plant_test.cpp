@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "rt/model/amb.hpp"
+#include "numerics/model/amb.hpp"
 #include "rt/plant/linear_plant.hpp"
 #include "rt/plant/nonlinear_plant.hpp"
 #include "tests/support/counting_allocator.hpp"

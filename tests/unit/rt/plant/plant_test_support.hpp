@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "rt/core/types.hpp"
-#include "rt/model/fem.hpp"
-#include "rt/model/presets.hpp"
+#include "numerics/model/fem.hpp"
+#include "numerics/model/presets.hpp"
 #include "rt/plant/modal_system.hpp"
 
 namespace amb::plant::test_support {

@@ -26,7 +26,7 @@
 #include <cstdio>
 #include <random>
 
-#include "rt/model/analysis.hpp"
+#include "numerics/model/analysis.hpp"
 #include "rt/plant/linear_plant.hpp"
 #include "tests/support/counting_allocator.hpp"
 #include "tests/unit/rt/plant/plant_test_support.hpp"

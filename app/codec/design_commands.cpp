@@ -1,0 +1,332 @@
+#include "app/codec/design_commands.hpp"
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "rt/core/error.hpp"
+#include "numerics/design/discretize.hpp"
+#include "numerics/design/interconnect.hpp"
+#include "numerics/design/lqg.hpp"
+#include "numerics/design/rotor/paper_lqg.hpp"
+#include "numerics/design/rotor/rotor_plant.hpp"
+#include "numerics/model/fem.hpp"
+#include "app/codec/model_commands.hpp"
+#include "app/codec/model_json.hpp"
+#include "app/codec/schema.hpp"
+
+namespace amb::codec {
+
+using nlohmann::json;
+using namespace amb::design;
+
+const std::vector<std::string>& design_command_names() {
+  static const std::vector<std::string> n = {"design-pid", "design-lqg", "check", "campbell-cl"};
+  return n;
+}
+
+namespace {
+
+json cplx(const CVec& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back({v(i).real(), v(i).imag()});
+  return a;
+}
+
+json vec(const Vec& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v(i));
+  return a;
+}
+
+json num(double v) { return std::isfinite(v) ? json(v) : json(); }
+
+rotor::DigitalLoop loop_of(const json& req) {
+  rotor::DigitalLoop l = rotor::paper_rig_loop();
+  if (req.contains("loop")) {
+    const auto& j = req.at("loop");
+    l.ts_s = j.value("ts_s", l.ts_s);
+    l.computation_delay_samples = j.value("computation_delay_samples", l.computation_delay_samples);
+    l.amplifier_bandwidth_hz = j.value("amplifier_bandwidth_hz", l.amplifier_bandwidth_hz);
+    l.sensor_bandwidth_hz = j.value("sensor_bandwidth_hz", l.sensor_bandwidth_hz);
+    l.pade_order = j.value("pade_order", l.pade_order);
+  }
+  try {
+    rotor::validate(l);
+  } catch (const ConfigError& e) {
+    throw ConfigError("/loop" + e.field(), e.detail());
+  }
+  return l;
+}
+
+std::vector<PidAxis> pid_of(const json& j, double ts, const std::string& field, size_t n_amb) {
+  std::vector<PidAxis> out;
+  for (size_t i = 0; i < j.size(); ++i) {
+    PidAxis p;
+    p.kp = j[i].at("kp").get<double>();
+    p.ki = j[i].at("ki").get<double>();
+    p.kd = j[i].at("kd").get<double>();
+    p.derivative_cutoff_hz = j[i].value("derivative_cutoff_hz", 2000.0);
+    p.output_limit = j[i].value("output_limit", 2.0);
+    p.ts_s = ts;
+    // Tustin derivative filter, as the RT PID runs it (rig_command maps it).
+    p.derivative = DerivativeDiscretization::kTustin;
+    try {
+      validate(p);
+    } catch (const ConfigError& e) {
+      throw ConfigError(field + "/" + std::to_string(i) + e.field(), e.detail());
+    }
+    out.push_back(p);
+  }
+  if (n_amb > 1 && out.size() == 1) out.resize(n_amb, out.front());  // one entry: every AMB alike
+  if (n_amb > 0 && out.size() != n_amb)
+    throw ConfigError(field, "needs one PID per AMB (" + std::to_string(n_amb) + "), got " + std::to_string(out.size()));
+  return out;
+}
+
+json pid_json(const std::vector<PidAxis>& pid) {
+  json a = json::array();
+  for (const auto& p : pid)
+    a.push_back({{"kp", p.kp}, {"ki", p.ki}, {"kd", p.kd}, {"derivative_cutoff_hz", p.derivative_cutoff_hz},
+                 {"output_limit", p.output_limit}});
+  return a;
+}
+
+json dss_json(const DiscreteStateSpace& s) {
+  return {{"A", matrix_to_json(s.A)}, {"B", matrix_to_json(s.B)}, {"C", matrix_to_json(s.C)}, {"D", matrix_to_json(s.D)}};
+}
+
+struct RotorCase {
+  model::FemModel model;
+  rotor::DigitalLoop loop;
+  rotor::PlanePlant plant;
+  std::vector<PidAxis> pid;
+};
+
+RotorCase rotor_case(const json& req) {
+  json mreq = json::object();
+  if (req.contains("rotor")) mreq["rotor"] = req.at("rotor");
+  if (req.contains("preset")) mreq["preset"] = req.at("preset");
+  RotorCase c{model::assemble(request_rotor(mreq)), loop_of(req), {}, {}};
+  if (c.model.amb_actuator_nodes.empty()) throw ConfigError("/rotor/ambs", "the rotor has no AMB to control");
+  c.plant = rotor::plane_plant(c.model, c.loop);
+  c.pid = req.contains("pid") ? pid_of(req.at("pid"), c.loop.ts_s, "/pid", c.model.amb_actuator_nodes.size())
+                              : rotor::paper_rig_pid();
+  for (auto& p : c.pid) p.ts_s = c.loop.ts_s;
+  return c;
+}
+
+json loop_json(const rotor::DigitalLoop& l) {
+  return {{"ts_s", l.ts_s}, {"computation_delay_samples", l.computation_delay_samples},
+          {"amplifier_bandwidth_hz", l.amplifier_bandwidth_hz}, {"sensor_bandwidth_hz", l.sensor_bandwidth_hz},
+          {"pade_order", l.pade_order}};
+}
+
+}  // namespace
+
+std::string plant_hash(const DiscreteStateSpace& p) {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const void* data, size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < n; ++i) {
+      h ^= b[i];
+      h *= 1099511628211ull;
+    }
+  };
+  for (const Mat* m : {&p.A, &p.B, &p.C, &p.D}) {
+    const Eigen::Index dims[2] = {m->rows(), m->cols()};
+    mix(dims, sizeof dims);
+    mix(m->data(), static_cast<size_t>(m->size()) * sizeof(double));
+  }
+  mix(&p.ts_s, sizeof p.ts_s);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016" PRIx64, h);
+  return buf;
+}
+
+json to_json(const LoopCheck& c) {
+  json j;
+  j["stable"] = c.stability.stable;
+  j["max_pole_modulus"] = c.stability.max_modulus;
+  j["unstable_poles"] = cplx(c.stability.unstable_poles);
+  j["margins"] = json::array();
+  for (const auto& m : c.margins)
+    j["margins"].push_back({{"gain_margin", num(m.gain_margin)}, {"gain_margin_lower", num(m.gain_margin_lower)},
+                            {"phase_margin_deg", num(m.phase_margin_deg)}, {"delay_margin_s", num(m.delay_margin_s)}});
+  j["sensitivity"] = json::array();
+  char worst = 'A';
+  for (const auto& s : c.sensitivity) {
+    j["sensitivity"].push_back({{"channel", s.channel}, {"peak", s.peak}, {"freq_hz", s.freq_rad_s / (2 * kPi)},
+                                {"zone", std::string(1, s.zone)}});
+    worst = std::max(worst, s.zone);
+  }
+  j["iso14839_zone"] = std::string(1, worst);
+  return j;
+}
+
+ControllerFile controller_from_json(const json& j, const std::string& prefix) {
+  validate_schema("controller", j, prefix);
+  ControllerFile c;
+  c.name = j.value("name", "");
+  c.kind = j.at("kind").get<std::string>();
+  c.ts_s = j.at("ts_s").get<double>();
+  if (j.contains("pid")) c.pid = pid_of(j.at("pid"), c.ts_s, prefix + "/pid", 0);
+  if (c.kind != "state-space" && c.pid.empty()) throw ConfigError(prefix + "/pid", "required for kind " + c.kind);
+  if (j.contains("state_space")) {
+    const StateSpace s = state_space_from_json(j.at("state_space"), prefix + "/state_space");
+    c.state_space = DiscreteStateSpace{s.A, s.B, s.C, s.D, c.ts_s, {}, {}};
+  } else if (c.kind != "pid") {
+    throw ConfigError(prefix + "/state_space", "required for kind " + c.kind);
+  }
+  if (j.contains("design")) c.design = j.at("design");
+  if (j.contains("checks")) c.checks = j.at("checks");
+  c.plant_hash = j.value("plant_hash", "");
+  return c;
+}
+
+json to_json(const ControllerFile& c) {
+  json j = {{"format", "amb-controller/1"}, {"kind", c.kind}, {"ts_s", c.ts_s}};
+  if (!c.name.empty()) j["name"] = c.name;
+  if (!c.pid.empty()) j["pid"] = pid_json(c.pid);
+  if (c.state_space) j["state_space"] = dss_json(*c.state_space);
+  if (!c.design.is_null()) j["design"] = c.design;
+  if (!c.plant_hash.empty()) j["plant_hash"] = c.plant_hash;
+  if (!c.checks.is_null()) j["checks"] = c.checks;
+  return j;
+}
+
+DiscreteStateSpace controller_realization(const ControllerFile& c, Eigen::Index channels) {
+  std::optional<DiscreteStateSpace> pid;
+  if (!c.pid.empty()) {
+    std::vector<PidAxis> axes;
+    for (Eigen::Index k = 0; k < channels; ++k) axes.push_back(c.pid[static_cast<size_t>(k) % c.pid.size()]);
+    pid = pid_realization(axes);
+  }
+  if (c.state_space) {
+    if (c.state_space->n_inputs() != channels || c.state_space->n_outputs() != channels)
+      throw ConfigError("/controller/state_space", "must map " + std::to_string(channels) + " sensors to " +
+                                                       std::to_string(channels) + " currents");
+    return pid ? parallel(*pid, *c.state_space) : *c.state_space;
+  }
+  return *pid;
+}
+
+json run_design_command(const std::string& cmd, const json& req) {
+  validate_schema("design_request", req);
+  if (cmd == "design-pid") {
+    const RotorCase rc = rotor_case(req);
+    const auto check = check_loop(rc.plant.discrete, pid_realization(rc.pid));
+    ControllerFile c;
+    c.name = "PID";
+    c.kind = "pid";
+    c.ts_s = rc.loop.ts_s;
+    c.pid = rc.pid;
+    c.design = {{"loop", loop_json(rc.loop)}, {"plant_states", rc.plant.discrete.n_states()}};
+    c.plant_hash = plant_hash(rc.plant.discrete);
+    c.checks = to_json(check);
+    return to_json(c);
+  }
+  if (cmd == "campbell-cl") {
+    const RotorCase rc = rotor_case(req);
+    json sreq = json::object();
+    if (req.contains("speed_range")) sreq["speed_range"] = req.at("speed_range");
+    const auto speeds = request_speeds(sreq);
+    const auto camp = rotor::closed_loop_campbell(rc.model, rc.loop, rc.pid, speeds, req.value("branches", 8));
+    return {{"pid", pid_json(rc.pid)}, {"loop", loop_json(rc.loop)}, {"campbell", to_json(camp)}};
+  }
+  if (cmd == "design-lqg") {
+    if (req.contains("plant")) {
+      // Generic: any stable continuous plant.
+      const StateSpace plant = state_space_from_json(req.at("plant"), "/plant");
+      LqgSpec spec;
+      if (req.contains("q_mod"))
+        for (size_t i = 0; i < req.at("q_mod").size(); ++i)
+          spec.q_mod.push_back(matrix_from_json(req.at("q_mod")[i], "/q_mod/" + std::to_string(i)));
+      if (req.contains("q_default")) spec.q_default = matrix_from_json(req.at("q_default"), "/q_default");
+      if (!req.contains("r")) throw ConfigError("/r", "required with a plant");
+      if (!req.contains("re")) throw ConfigError("/re", "required with a plant");
+      spec.r = matrix_from_json(req.at("r"), "/r");
+      spec.re = matrix_from_json(req.at("re"), "/re");
+      spec.qe_scale = req.value("qe_scale", spec.qe_scale);
+      spec.gn_scale = req.value("gn_scale", spec.gn_scale);
+      spec.reduced_order = req.value("reduced_order", 6);
+      spec.ts_s = req.value("ts_s", 1e-4);
+      if (req.value("reduction", std::string("singular-perturbation")) == "truncation")
+        spec.reduction = ReductionMethod::kTruncation;
+      const auto r = design_lqg(plant, spec);
+      ControllerFile c;
+      c.name = "LQG";
+      c.kind = "state-space";
+      c.ts_s = spec.ts_s;
+      c.state_space = r.controller_discrete;
+      c.design = {{"hsv_plant", vec(r.hsv_plant)}, {"hsv_controller", vec(r.hsv_controller)},
+                  {"error_bound", r.error_bound}, {"hinf_error", r.hinf_error},
+                  {"lqr_residual", r.lqr_residual}, {"kalman_residual", r.kalman_residual},
+                  {"regulator_poles", cplx(r.regulator_poles)}, {"estimator_poles", cplx(r.estimator_poles)},
+                  {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()}};
+      const auto dplant = c2d_zoh(plant, spec.ts_s);
+      c.plant_hash = plant_hash(dplant);
+      // The plant is stable on its own: the LQG closes a loop around it.
+      c.checks = to_json(check_loop(dplant, r.controller_discrete));
+      return to_json(c);
+    }
+    const RotorCase rc = rotor_case(req);
+    rotor::RotorLqgOptions o;
+    if (req.contains("lqg")) {
+      const auto& j = req.at("lqg");
+      if (j.contains("preset")) o.preset = rotor::lqg_preset_from_string(j.at("preset").get<std::string>(), "/lqg/preset");
+      o.q_first = j.value("q_first", o.q_first);
+      o.q_second = j.value("q_second", o.q_second);
+      o.q_rest = j.value("q_rest", o.q_rest);
+      o.r = j.value("r", o.r);
+      o.qe_scale = j.value("qe_scale", o.qe_scale);
+      o.re = j.value("re", o.re);
+      o.gn_scale = j.value("gn_scale", o.gn_scale);
+      o.plant_order = j.value("plant_order", o.plant_order);
+      o.reduced_order = j.value("reduced_order", o.reduced_order);
+      o.output_scale = j.value("output_scale", o.output_scale);
+    }
+    const auto d = rotor::design_rotor_lqg(rc.plant, rc.pid, o, rc.loop);
+    ControllerFile c;
+    c.name = std::string("PID+") + rotor::to_string(o.preset);
+    c.kind = "pid+lqg";
+    c.ts_s = rc.loop.ts_s;
+    c.pid = rc.pid;
+    c.state_space = d.lqg.controller_discrete;
+    c.design = {{"preset", rotor::to_string(o.preset)}, {"loop", loop_json(rc.loop)},
+                {"weights", {{"q_first", o.q_first}, {"q_second", o.q_second}, {"q_rest", o.q_rest}, {"r", o.r},
+                             {"qe_scale", o.qe_scale}, {"re", o.re}, {"gn_scale", o.gn_scale},
+                             {"output_scale", o.output_scale}}},
+                {"resonance_hz", d.resonance_hz}, {"design_plant_states", d.design_plant.n_states()},
+                {"full_order", d.lqg.controller_full.n_states()}, {"reduced_order", d.lqg.controller_reduced.n_states()},
+                {"hsv_plant", vec(d.lqg.hsv_plant)}, {"hsv_controller", vec(d.lqg.hsv_controller)},
+                {"error_bound", d.lqg.error_bound}, {"hinf_error", d.lqg.hinf_error},
+                {"lqr_residual", d.lqg.lqr_residual}, {"kalman_residual", d.lqg.kalman_residual}};
+    c.plant_hash = plant_hash(rc.plant.discrete);
+    c.checks = to_json(d.check);
+    return to_json(c);
+  }
+  if (cmd == "check") {
+    if (!req.contains("controller")) throw ConfigError("/controller", "required: the controller file to check");
+    const ControllerFile c = controller_from_json(req.at("controller"), "/controller");
+    DiscreteStateSpace plant;
+    if (req.contains("plant")) {
+      plant = c2d_zoh(state_space_from_json(req.at("plant"), "/plant"), c.ts_s);
+    } else {
+      json r2 = req;
+      r2["loop"] = req.value("loop", json::object());
+      r2["loop"]["ts_s"] = c.ts_s;
+      r2["pid"] = pid_json(c.pid.empty() ? rotor::paper_rig_pid() : c.pid);
+      plant = rotor_case(r2).plant.discrete;
+    }
+    const auto check = check_loop(plant, controller_realization(c, plant.n_outputs()));
+    json out = to_json(check);
+    out["plant_hash"] = plant_hash(plant);
+    out["designed_for_this_plant"] = !c.plant_hash.empty() && c.plant_hash == plant_hash(plant);
+    return out;
+  }
+  throw ConfigError("", "unknown command '" + cmd + "'");
+}
+
+}  // namespace amb::codec

@@ -1,0 +1,384 @@
+#include "app/codec/model_json.hpp"
+
+#include <cmath>
+
+#include "rt/core/error.hpp"
+#include "app/codec/schema.hpp"
+
+namespace amb::codec {
+
+using nlohmann::json;
+using namespace amb::model;
+
+namespace {
+
+constexpr double kDeg = kPi / 180.0;
+
+template <class T>
+void get(const json& j, const char* key, T& out) {
+  if (j.contains(key)) out = j.at(key).get<T>();
+}
+void get_opt(const json& j, const char* key, std::optional<double>& out) {
+  if (j.contains(key)) out = j.at(key).get<double>();
+}
+void put_opt(json& j, const char* key, const std::optional<double>& v) {
+  if (v) j[key] = *v;
+}
+
+}  // namespace
+
+RotorDescription rotor_from_json(const json& j, const std::string& prefix) {
+  validate_schema("rotor", j, prefix);
+  RotorDescription r;
+  get(j, "name", r.name);
+  for (const auto& m : j.at("materials"))
+    r.materials.push_back({m.at("name").get<std::string>(), m.at("density_kg_m3").get<double>(),
+                           m.at("youngs_modulus_pa").get<double>(), m.at("poisson_ratio").get<double>()});
+  for (const auto& s : j.at("sections")) {
+    ShaftSection x;
+    get(s, "length_m", x.length_m);
+    get(s, "outer_diameter_m", x.outer_diameter_m);
+    get(s, "inner_diameter_m", x.inner_diameter_m);
+    get(s, "material", x.material);
+    get(s, "elements", x.elements);
+    r.sections.push_back(x);
+  }
+  if (j.contains("disks"))
+    for (const auto& d : j.at("disks")) {
+      Disk x;
+      get(d, "name", x.name);
+      get(d, "position_m", x.position_m);
+      get_opt(d, "mass_kg", x.mass_kg);
+      get_opt(d, "polar_inertia_kg_m2", x.polar_inertia_kg_m2);
+      get_opt(d, "diametral_inertia_kg_m2", x.diametral_inertia_kg_m2);
+      get_opt(d, "outer_diameter_m", x.outer_diameter_m);
+      get_opt(d, "inner_diameter_m", x.inner_diameter_m);
+      get_opt(d, "thickness_m", x.thickness_m);
+      get(d, "material", x.material);
+      r.disks.push_back(x);
+    }
+  if (j.contains("point_masses"))
+    for (const auto& p : j.at("point_masses")) {
+      PointMass x;
+      get(p, "name", x.name);
+      get(p, "position_m", x.position_m);
+      get(p, "mass_kg", x.mass_kg);
+      r.point_masses.push_back(x);
+    }
+  if (j.contains("sleeves"))
+    for (const auto& s : j.at("sleeves")) {
+      Sleeve x;
+      get(s, "name", x.name);
+      get(s, "start_m", x.start_m);
+      get(s, "length_m", x.length_m);
+      get(s, "outer_diameter_m", x.outer_diameter_m);
+      get(s, "inner_diameter_m", x.inner_diameter_m);
+      get(s, "material", x.material);
+      get(s, "effective_diameter_m", x.effective_diameter_m);
+      r.sleeves.push_back(x);
+    }
+  if (j.contains("coupling")) {
+    const auto& c = j.at("coupling");
+    Coupling x;
+    get(c, "position_m", x.position_m);
+    get(c, "k_translational_n_m", x.k_translational_n_m);
+    get(c, "k_rotational_nm_rad", x.k_rotational_nm_rad);
+    get(c, "c_translational_ns_m", x.c_translational_ns_m);
+    get(c, "c_rotational_nms_rad", x.c_rotational_nms_rad);
+    r.coupling = x;
+  }
+  if (j.contains("bearings"))
+    for (const auto& b : j.at("bearings")) {
+      LinearBearing x;
+      get(b, "name", x.name);
+      get(b, "position_m", x.position_m);
+      get(b, "kxx", x.kxx); get(b, "kxy", x.kxy); get(b, "kyx", x.kyx); get(b, "kyy", x.kyy);
+      get(b, "cxx", x.cxx); get(b, "cxy", x.cxy); get(b, "cyx", x.cyx); get(b, "cyy", x.cyy);
+      r.bearings.push_back(x);
+    }
+  if (j.contains("ambs"))
+    for (const auto& a : j.at("ambs")) {
+      Amb x;
+      get(a, "name", x.name);
+      get(a, "actuator_position_m", x.actuator_position_m);
+      get(a, "sensor_position_m", x.sensor_position_m);
+      get_opt(a, "kx_n_m", x.kx_n_m);
+      get_opt(a, "ki_n_a", x.ki_n_a);
+      get(a, "touchdown_clearance_m", x.touchdown_clearance_m);
+      get(a, "max_current_a", x.max_current_a);
+      get(a, "equivalent_stiffness_n_m", x.equivalent_stiffness_n_m);
+      get(a, "equivalent_damping_ns_m", x.equivalent_damping_ns_m);
+      if (a.contains("magnet")) {
+        const auto& m = a.at("magnet");
+        MagnetGeometry g;
+        g.turns = m.at("turns").get<int>();
+        g.pole_area_m2 = m.at("pole_area_m2").get<double>();
+        g.pole_half_angle_rad = m.at("pole_half_angle_deg").get<double>() * kDeg;
+        g.nominal_gap_m = m.at("nominal_gap_m").get<double>();
+        g.bias_current_a = m.at("bias_current_a").get<double>();
+        x.magnet = g;
+      }
+      r.ambs.push_back(x);
+    }
+  if (j.contains("monitor_planes"))
+    for (const auto& p : j.at("monitor_planes"))
+      r.monitor_planes.push_back({p.at("name").get<std::string>(), p.at("position_m").get<double>()});
+  if (j.contains("damping")) {
+    const auto& d = j.at("damping");
+    const auto kind = d.at("kind").get<std::string>();
+    r.damping.kind = kind == "rayleigh" ? Damping::Kind::kRayleigh
+                     : kind == "modal"  ? Damping::Kind::kModal
+                                        : Damping::Kind::kNone;
+    get(d, "alpha_1_s", r.damping.alpha_1_s);
+    get(d, "beta_s", r.damping.beta_s);
+    get(d, "modal_zeta", r.damping.modal_zeta);
+  }
+  get(j, "shear_deformation", r.shear_deformation);
+  get(j, "rotary_inertia", r.rotary_inertia);
+  try {
+    validate(r);
+  } catch (const ConfigError& e) {
+    throw ConfigError(prefix + e.field(), e.detail());
+  }
+  return r;
+}
+
+json to_json(const RotorDescription& r) {
+  json j;
+  j["name"] = r.name;
+  for (const auto& m : r.materials)
+    j["materials"].push_back({{"name", m.name}, {"density_kg_m3", m.density_kg_m3},
+                              {"youngs_modulus_pa", m.youngs_modulus_pa}, {"poisson_ratio", m.poisson_ratio}});
+  for (const auto& s : r.sections)
+    j["sections"].push_back({{"length_m", s.length_m}, {"outer_diameter_m", s.outer_diameter_m},
+                             {"inner_diameter_m", s.inner_diameter_m}, {"material", s.material},
+                             {"elements", s.elements}});
+  j["disks"] = json::array();
+  for (const auto& d : r.disks) {
+    json x = {{"name", d.name}, {"position_m", d.position_m}};
+    put_opt(x, "mass_kg", d.mass_kg);
+    put_opt(x, "polar_inertia_kg_m2", d.polar_inertia_kg_m2);
+    put_opt(x, "diametral_inertia_kg_m2", d.diametral_inertia_kg_m2);
+    put_opt(x, "outer_diameter_m", d.outer_diameter_m);
+    put_opt(x, "inner_diameter_m", d.inner_diameter_m);
+    put_opt(x, "thickness_m", d.thickness_m);
+    if (!d.material.empty()) x["material"] = d.material;
+    j["disks"].push_back(x);
+  }
+  j["point_masses"] = json::array();
+  for (const auto& p : r.point_masses)
+    j["point_masses"].push_back({{"name", p.name}, {"position_m", p.position_m}, {"mass_kg", p.mass_kg}});
+  j["sleeves"] = json::array();
+  for (const auto& s : r.sleeves)
+    j["sleeves"].push_back({{"name", s.name}, {"start_m", s.start_m}, {"length_m", s.length_m},
+                            {"outer_diameter_m", s.outer_diameter_m}, {"inner_diameter_m", s.inner_diameter_m},
+                            {"material", s.material}, {"effective_diameter_m", s.effective_diameter_m}});
+  if (r.coupling)
+    j["coupling"] = {{"position_m", r.coupling->position_m},
+                     {"k_translational_n_m", r.coupling->k_translational_n_m},
+                     {"k_rotational_nm_rad", r.coupling->k_rotational_nm_rad},
+                     {"c_translational_ns_m", r.coupling->c_translational_ns_m},
+                     {"c_rotational_nms_rad", r.coupling->c_rotational_nms_rad}};
+  j["bearings"] = json::array();
+  for (const auto& b : r.bearings)
+    j["bearings"].push_back({{"name", b.name}, {"position_m", b.position_m}, {"kxx", b.kxx}, {"kxy", b.kxy},
+                             {"kyx", b.kyx}, {"kyy", b.kyy}, {"cxx", b.cxx}, {"cxy", b.cxy}, {"cyx", b.cyx},
+                             {"cyy", b.cyy}});
+  j["ambs"] = json::array();
+  for (const auto& a : r.ambs) {
+    json x = {{"name", a.name}, {"actuator_position_m", a.actuator_position_m},
+              {"sensor_position_m", a.sensor_position_m}, {"touchdown_clearance_m", a.touchdown_clearance_m},
+              {"max_current_a", a.max_current_a}, {"equivalent_stiffness_n_m", a.equivalent_stiffness_n_m},
+              {"equivalent_damping_ns_m", a.equivalent_damping_ns_m}};
+    put_opt(x, "kx_n_m", a.kx_n_m);
+    put_opt(x, "ki_n_a", a.ki_n_a);
+    if (a.magnet)
+      x["magnet"] = {{"turns", a.magnet->turns}, {"pole_area_m2", a.magnet->pole_area_m2},
+                     {"pole_half_angle_deg", a.magnet->pole_half_angle_rad / kDeg},
+                     {"nominal_gap_m", a.magnet->nominal_gap_m}, {"bias_current_a", a.magnet->bias_current_a}};
+    j["ambs"].push_back(x);
+  }
+  j["monitor_planes"] = json::array();
+  for (const auto& p : r.monitor_planes) j["monitor_planes"].push_back({{"name", p.name}, {"position_m", p.position_m}});
+  const char* kinds[] = {"none", "rayleigh", "modal"};
+  j["damping"] = {{"kind", kinds[static_cast<int>(r.damping.kind)]}, {"alpha_1_s", r.damping.alpha_1_s},
+                  {"beta_s", r.damping.beta_s}, {"modal_zeta", r.damping.modal_zeta}};
+  j["shear_deformation"] = r.shear_deformation;
+  j["rotary_inertia"] = r.rotary_inertia;
+  return j;
+}
+
+Boundary boundary_from_string(const std::string& s, const std::string& field) {
+  if (s == "free-free") return Boundary::kFreeFree;
+  if (s == "supported") return Boundary::kSupported;
+  if (s == "amb-levitated") return Boundary::kAmbLevitated;
+  throw ConfigError(field, "unknown boundary '" + s + "' (free-free, supported, amb-levitated)");
+}
+
+const char* to_string(Boundary b) {
+  switch (b) {
+    case Boundary::kFreeFree: return "free-free";
+    case Boundary::kSupported: return "supported";
+    case Boundary::kAmbLevitated: return "amb-levitated";
+  }
+  return "free-free";
+}
+
+json matrix_to_json(const Mat& m) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index k = 0; k < m.cols(); ++k) row.push_back(m(i, k));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+Mat matrix_from_json(const json& j, const std::string& field) {
+  if (!j.is_array()) throw ConfigError(field, "must be an array of rows");
+  const Eigen::Index r = static_cast<Eigen::Index>(j.size());
+  Eigen::Index c = -1;
+  Mat m;
+  for (Eigen::Index i = 0; i < r; ++i) {
+    const auto& row = j[static_cast<size_t>(i)];
+    const std::string f = field + "/" + std::to_string(i);
+    if (!row.is_array()) throw ConfigError(f, "must be an array of numbers");
+    if (c < 0) {
+      c = static_cast<Eigen::Index>(row.size());
+      m.resize(r, c);
+    } else if (static_cast<Eigen::Index>(row.size()) != c) {
+      throw ConfigError(f, "has " + std::to_string(row.size()) + " entries, expected " + std::to_string(c));
+    }
+    for (Eigen::Index k = 0; k < c; ++k) {
+      const auto& v = row[static_cast<size_t>(k)];
+      if (!v.is_number()) throw ConfigError(f + "/" + std::to_string(k), "must be a number");
+      const double d = v.get<double>();
+      if (!std::isfinite(d)) throw ConfigError(f + "/" + std::to_string(k), "must be finite");
+      m(i, k) = d;
+    }
+  }
+  if (c < 0) m.resize(0, 0);
+  return m;
+}
+
+json to_json(const StateSpace& ss) {
+  json j = {{"A", matrix_to_json(ss.A)}, {"B", matrix_to_json(ss.B)}, {"C", matrix_to_json(ss.C)},
+            {"D", matrix_to_json(ss.D)}};
+  if (!ss.input_names.empty()) j["input_names"] = ss.input_names;
+  if (!ss.output_names.empty()) j["output_names"] = ss.output_names;
+  return j;
+}
+
+StateSpace state_space_from_json(const json& j, const std::string& p) {
+  if (!j.is_object()) throw ConfigError(p, "must be an object with A, B, C, D");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const auto& k = it.key();
+    if (k != "A" && k != "B" && k != "C" && k != "D" && k != "input_names" && k != "output_names")
+      throw ConfigError(p + "/" + k, "unknown field '" + k + "'");
+  }
+  for (const char* k : {"A", "B", "C"})
+    if (!j.contains(k)) throw ConfigError(p + "/" + k, "required");
+  StateSpace ss;
+  ss.A = matrix_from_json(j.at("A"), p + "/A");
+  ss.B = matrix_from_json(j.at("B"), p + "/B");
+  ss.C = matrix_from_json(j.at("C"), p + "/C");
+  const Eigen::Index n = ss.A.rows();
+  if (ss.A.cols() != n) throw ConfigError(p + "/A", "must be square");
+  if (ss.B.rows() != n) throw ConfigError(p + "/B", "must have as many rows as A (" + std::to_string(n) + ")");
+  if (ss.C.cols() != n) throw ConfigError(p + "/C", "must have as many columns as A (" + std::to_string(n) + ")");
+  ss.D = j.contains("D") ? matrix_from_json(j.at("D"), p + "/D") : Mat::Zero(ss.C.rows(), ss.B.cols());
+  if (ss.D.rows() != ss.C.rows() || ss.D.cols() != ss.B.cols())
+    throw ConfigError(p + "/D", "must be " + std::to_string(ss.C.rows()) + " x " + std::to_string(ss.B.cols()));
+  if (j.contains("input_names")) ss.input_names = j.at("input_names").get<std::vector<std::string>>();
+  if (j.contains("output_names")) ss.output_names = j.at("output_names").get<std::vector<std::string>>();
+  return ss;
+}
+
+json modes_to_json(const FemModel& m, const std::vector<DampedMode>& modes, bool with_shapes) {
+  json a = json::array();
+  for (const auto& d : modes) {
+    json x = {{"damped_freq_hz", d.damped_freq_hz}, {"natural_freq_hz", d.natural_freq_hz}, {"zeta", d.zeta},
+              {"whirl", to_string(d.whirl)}, {"eigenvalue", {d.eigenvalue.real(), d.eigenvalue.imag()}}};
+    if (with_shapes) {
+      json sx = json::array(), sy = json::array();
+      for (int k = 0; k < m.n_nodes(); ++k) {
+        sx.push_back({std::abs(d.shape(m.dof_x(k))), std::arg(d.shape(m.dof_x(k)))});
+        sy.push_back({std::abs(d.shape(m.dof_y(k))), std::arg(d.shape(m.dof_y(k)))});
+      }
+      x["shape"] = {{"z_m", m.node_z_m}, {"x_abs_arg", sx}, {"y_abs_arg", sy}};
+    }
+    a.push_back(x);
+  }
+  return a;
+}
+
+json to_json(const CampbellResult& c) {
+  json j;
+  j["speeds_rpm"] = c.speeds_rpm;
+  j["branches"] = json::array();
+  for (const auto& b : c.branches) {
+    json f = json::array(), z = json::array();
+    for (double v : b.freq_hz) f.push_back(std::isfinite(v) ? json(v) : json());
+    for (double v : b.zeta) z.push_back(std::isfinite(v) ? json(v) : json());
+    j["branches"].push_back({{"freq_hz", f}, {"zeta", z}, {"whirl", to_string(b.whirl)}});
+  }
+  j["critical_speeds"] = json::array();
+  for (const auto& s : c.critical_speeds)
+    j["critical_speeds"].push_back(
+        {{"branch", s.branch}, {"speed_rpm", s.speed_rpm}, {"freq_hz", s.freq_hz}, {"whirl", to_string(s.whirl)}});
+  return j;
+}
+
+json to_json(const UnbalanceResponse& u, const std::vector<std::string>& names) {
+  json j;
+  j["speeds_rpm"] = u.speeds_rpm;
+  j["planes"] = json::array();
+  for (size_t k = 0; k < u.nodes.size(); ++k) {
+    json major = json::array(), phase = json::array(), ax = json::array(), ay = json::array();
+    for (const auto& row : u.response) {
+      major.push_back(row[k].major_m);
+      ax.push_back(std::abs(row[k].x));
+      ay.push_back(std::abs(row[k].y));
+      phase.push_back(std::arg(row[k].x) * 180.0 / kPi);
+    }
+    j["planes"].push_back({{"name", k < names.size() ? names[k] : "node" + std::to_string(u.nodes[k])},
+                           {"node", u.nodes[k]}, {"orbit_major_m", major}, {"amplitude_x_m", ax},
+                           {"amplitude_y_m", ay}, {"phase_x_deg", phase}});
+  }
+  return j;
+}
+
+json to_json(const ResponsePeak& p) {
+  json j = {{"speed_rpm", p.speed_rpm}, {"amplitude_m", p.amplitude_m},
+            {"separation_margin_pct", p.separation_margin_pct}, {"required_margin_pct", p.required_margin_pct},
+            {"inside_operating_range", p.inside_operating_range}, {"margin_ok", p.margin_ok}};
+  j["n1_rpm"] = p.n1_rpm ? json(*p.n1_rpm) : json();
+  j["n2_rpm"] = p.n2_rpm ? json(*p.n2_rpm) : json();
+  j["amplification_factor"] = p.amplification_factor ? json(*p.amplification_factor) : json();
+  return j;
+}
+
+json to_json(const UpdateResult& u) {
+  json j;
+  j["parameters"] = json::array();
+  for (size_t k = 0; k < u.paths.size(); ++k) {
+    json p = {{"path", u.paths[k]}, {"initial", u.initial_values[k]}, {"value", u.values[k]}};
+    if (k < u.std_errors.size()) {
+      p["std_error"] = u.std_errors[k];
+      p["ci95"] = {u.values[k] - 1.96 * u.std_errors[k], u.values[k] + 1.96 * u.std_errors[k]};
+    }
+    j["parameters"].push_back(p);
+  }
+  j["modes"] = json::array();
+  for (const auto& m : u.modes)
+    j["modes"].push_back({{"mode", m.mode}, {"measured_hz", m.measured_hz}, {"initial_hz", m.initial_hz},
+                          {"updated_hz", m.updated_hz}, {"initial_error_pct", m.initial_error_pct},
+                          {"updated_error_pct", m.updated_error_pct}});
+  j["iterations"] = u.iterations;
+  j["initial_cost"] = u.initial_cost;
+  j["final_cost"] = u.final_cost;
+  j["updated_rotor"] = to_json(u.updated);
+  return j;
+}
+
+}  // namespace amb::codec

@@ -1,0 +1,39 @@
+// JSON codecs of the model core: rotor descriptions (schema/rotor.schema.json)
+// in and out, and the analysis results out. The numerical core knows nothing
+// of JSON; this layer maps its plain structs one to one.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "rt/core/types.hpp"
+#include "numerics/model/analysis.hpp"
+#include "numerics/model/fem.hpp"
+#include "numerics/model/reduction.hpp"
+#include "numerics/model/rotor.hpp"
+#include "numerics/model/updating.hpp"
+
+namespace amb::codec {
+
+/// Schema-validate, convert and validate(). Errors: ConfigError with a JSON
+/// pointer prefixed by `prefix`.
+model::RotorDescription rotor_from_json(const nlohmann::json& j, const std::string& prefix = "");
+nlohmann::json to_json(const model::RotorDescription& r);
+
+/// "free-free" | "supported" | "amb-levitated"
+model::Boundary boundary_from_string(const std::string& s, const std::string& field);
+const char* to_string(model::Boundary b);
+
+nlohmann::json to_json(const StateSpace& ss);
+/// Dimensions checked: ConfigError naming "/A", "/B", ... on mismatch.
+StateSpace state_space_from_json(const nlohmann::json& j, const std::string& prefix = "");
+nlohmann::json matrix_to_json(const Mat& m);
+Mat matrix_from_json(const nlohmann::json& j, const std::string& field);
+
+nlohmann::json modes_to_json(const model::FemModel& m, const std::vector<model::DampedMode>& modes,
+                             bool with_shapes);
+nlohmann::json to_json(const model::CampbellResult& c);
+nlohmann::json to_json(const model::UnbalanceResponse& u, const std::vector<std::string>& names);
+nlohmann::json to_json(const model::ResponsePeak& p);
+nlohmann::json to_json(const model::UpdateResult& u);
+
+}  // namespace amb::codec

@@ -1,0 +1,301 @@
+#include "app/codec/rig_command.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+
+#include "rt/core/error.hpp"
+#include "numerics/design/rotor/rotor_plant.hpp"
+#include "rt/io/sim_backend.hpp"
+#include "rt/io/udp_backend.hpp"
+#include "rt/loop/loop.hpp"
+#include "numerics/model/fem.hpp"
+#include "app/codec/model_commands.hpp"
+#include "app/codec/schema.hpp"
+
+namespace amb::codec {
+
+using nlohmann::json;
+
+DiscreteStateSpace plane_to_loop_layout(const DiscreteStateSpace& p) {
+  if (p.n_inputs() != 2 || p.n_outputs() != 2)
+    throw ConfigError("/controller/state_space", "a plane controller maps 2 sensors to 2 currents");
+  const Eigen::Index n = p.n_states();
+  DiscreteStateSpace s;
+  s.ts_s = p.ts_s;
+  s.A = Mat::Zero(2 * n, 2 * n);
+  s.B = Mat::Zero(2 * n, 4);
+  s.C = Mat::Zero(4, 2 * n);
+  s.D = Mat::Zero(4, 4);
+  const int ch[2][2] = {{0, 2}, {1, 3}};  // plane x: A x, B x; plane y: A y, B y
+  for (int plane = 0; plane < 2; ++plane) {
+    const Eigen::Index o = plane * n;
+    s.A.block(o, o, n, n) = p.A;
+    for (int a = 0; a < 2; ++a) {
+      s.B.block(o, ch[plane][a], n, 1) = p.B.col(a);
+      s.C.block(ch[plane][a], o, 1, n) = p.C.row(a);
+      for (int b = 0; b < 2; ++b) s.D(ch[plane][a], ch[plane][b]) = p.D(a, b);
+    }
+  }
+  return s;
+}
+
+namespace {
+
+control::PidConfig rt_pid(const std::vector<design::PidAxis>& pid, double ts) {
+  if (pid.size() != 2) throw ConfigError("/controller/pid", "the rig has two AMBs: give two PIDs (or one for both)");
+  control::PidConfig c;
+  c.ts_s = ts;
+  for (int axis = 0; axis < 4; ++axis) {
+    const auto& p = pid[static_cast<size_t>(axis / 2)];  // A x, A y -> AMB 1; B x, B y -> AMB 2
+    auto& a = c.axis[static_cast<size_t>(axis)];
+    a.kp_A_per_m = p.kp;
+    a.ki_A_per_m_s = p.ki;
+    a.kd_A_s_per_m = p.kd;
+    a.derivative_cutoff_hz = p.derivative_cutoff_hz;
+    a.u_min_A = -p.output_limit;
+    a.u_max_A = p.output_limit;
+    a.tustin_derivative = p.derivative == design::DerivativeDiscretization::kTustin;
+  }
+  return c;
+}
+
+json histogram_json(const loop::LatencyHistogram& h) {
+  return {{"p50", h.percentile(0.5)}, {"p99", h.percentile(0.99)}, {"max", h.max()}};
+}
+
+/// The backend a rig request runs on: the simulated rig, or the UDP link to a
+/// rig controller.
+struct RigBackend {
+  std::unique_ptr<loop::IoBackend> backend;
+  bool udp = false;
+  int plant_states = 0;  ///< simulated rig only
+};
+
+/// The rotor of a rig request: its own, or its preset (default: the paper rig).
+model::RotorDescription rig_rotor(const json& req) {
+  json mreq = json::object();
+  if (req.contains("rotor")) mreq["rotor"] = req.at("rotor");
+  else mreq["preset"] = req.value("preset", std::string("paper-rig"));
+  return request_rotor(mreq);
+}
+
+RigBackend make_rig_backend(const json& req, const model::RotorDescription& rotor, double ts_s) {
+  io::SimBackendConfig sc = paper_rig_sim_config(rotor, req.value("noise_rms_m", 0.0), req.value("seed", 1u));
+  sc.engine = req.value("engine", std::string("linear")) == "nonlinear" ? io::SimBackendConfig::Engine::kNonlinear
+                                                                         : io::SimBackendConfig::Engine::kLinear;
+  if (req.value("unbalance_kg_m", 0.0) > 0) {
+    const auto m = model::assemble(rotor);
+    if (m.disk_nodes.empty()) throw ConfigError("/unbalance_kg_m", "the rotor has no disk to put it on");
+    sc.plant.unbalance.push_back({m.disk_nodes.front(), req.at("unbalance_kg_m").get<double>(), 0.0});
+  }
+  RigBackend b;
+  b.udp = req.value("io", std::string("sim")) == "udp";
+  if (b.udp) {
+    if (!req.contains("peer_port")) throw ConfigError("/peer_port", "required with io = udp");
+    io::UdpBackendConfig uc;
+    uc.peer_address = req.value("peer_address", std::string("127.0.0.1"));
+    uc.peer_port = static_cast<std::uint16_t>(req.at("peer_port").get<int>());
+    uc.period_ns = static_cast<std::int64_t>(std::llround(ts_s * 1e9));
+    uc.receive_timeout_ns = static_cast<std::int64_t>(req.value("udp_timeout_us", 200.0) * 1e3);
+    b.backend = std::make_unique<io::UdpBackend>(uc);
+  } else {
+    auto sim = std::make_unique<io::SimBackend>(sc);
+    b.plant_states = sim->n_states();
+    b.backend = std::move(sim);
+  }
+  return b;
+}
+
+/// The request's controller file (default: the paper rig's PID), which must
+/// run at the loop's sample time.
+ControllerFile rig_controller_file(const json& req, double ts_s) {
+  ControllerFile cf;
+  if (req.contains("controller")) {
+    cf = controller_from_json(req.at("controller"), "/controller");
+  } else {
+    cf.kind = "pid";
+    cf.ts_s = ts_s;
+    cf.pid = design::rotor::paper_rig_pid();
+  }
+  if (std::abs(cf.ts_s - ts_s) > 1e-12)
+    throw ConfigError("/controller/ts_s", "the rig runs at " + std::to_string(ts_s) + " s");
+  return cf;
+}
+
+// The loop's safe controller is the PID part; a PID + state-space
+// controller is offered on top and taken over at the first tick, exactly
+// as a swap on the running rig (and a trip falls back to the PID).
+void configure_rig_loop(loop::RigLoop& rig, const loop::LoopConfig& lc, loop::IoBackend& backend,
+                        const ControllerFile& cf) {
+  ControllerFile safe = cf;
+  safe.kind = "pid";
+  safe.state_space.reset();
+  rig.configure(lc, backend, rt_controller(safe, 1));
+  if (cf.state_space && !rig.offer_controller(rt_controller(cf, 2)))
+    throw ConfigError("/controller", "the loop did not accept the controller");
+}
+
+/// The telemetry consumer: off the loop thread, as in the daemon. Keeps the
+/// largest sensor displacements and orbit radii after the lift-off transient.
+class TelemetryWatch {
+ public:
+  explicit TelemetryWatch(loop::RigLoop& rig) : rig_(rig), thread_([this] { consume(); }) {}
+  ~TelemetryWatch() { finish(); }
+  TelemetryWatch(const TelemetryWatch&) = delete;
+  TelemetryWatch& operator=(const TelemetryWatch&) = delete;
+
+  /// Drains what is left and stops the consumer; the figures are final after it.
+  void finish() {
+    done_.store(true, std::memory_order_release);
+    if (thread_.joinable()) thread_.join();
+  }
+
+  std::array<double, 4> max_abs{};    ///< per sensor channel [m]
+  std::array<double, 3> max_orbit{};  ///< per monitored plane [m]
+  std::uint64_t frames = 0;
+
+ private:
+  void consume() {
+    std::vector<loop::TelemetryFrame> buf(1024);
+    auto drain = [&] {
+      while (std::size_t n = rig_.telemetry().pop_bulk(buf.data(), buf.size())) {
+        frames += n;
+        for (std::size_t i = 0; i < n; ++i) {
+          const auto& f = buf[i];
+          if (f.t_s < 0.2) continue;  // lift-off transient
+          for (int c = 0; c < 4; ++c) max_abs[static_cast<size_t>(c)] = std::max(max_abs[static_cast<size_t>(c)], std::abs(f.displacement_m[static_cast<size_t>(c)]));
+          for (int p = 0; p < 3; ++p)
+            max_orbit[static_cast<size_t>(p)] = std::max(max_orbit[static_cast<size_t>(p)], std::hypot(f.monitored_m[static_cast<size_t>(2 * p)], f.monitored_m[static_cast<size_t>(2 * p + 1)]));
+        }
+      }
+    };
+    while (!done_.load(std::memory_order_acquire)) {
+      drain();
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    drain();
+  }
+
+  loop::RigLoop& rig_;
+  std::atomic<bool> done_{false};
+  std::thread thread_;  // last: starts once the members it uses exist
+};
+
+/// The run on the requested clock: real time (with the RT policy asked for)
+/// or the virtual clock, as fast as possible.
+loop::RunSummary run_on_clock(const json& req, bool realtime, loop::RigLoop& rig, std::int64_t period_ns,
+                              std::int64_t n_ticks, loop::LoopStats& stats, const std::atomic<bool>* stop,
+                              json& policy) {
+  if (realtime) {
+    loop::RtPolicyRequest pr;
+    pr.cpu = req.value("cpu", -1);
+    pr.priority = req.value("priority", 80);
+    const auto run = loop::run_realtime(rig, period_ns, n_ticks, pr, stats, stop);
+    policy = {{"policy", run.policy.policy}, {"priority", run.policy.priority}, {"cpu", run.policy.cpu},
+              {"memory_locked", run.policy.memory_locked}, {"summary", run.policy.summary()},
+              {"sched_error", run.policy.sched_error}, {"mlock_error", run.policy.mlock_error}};
+    return run.summary;
+  }
+  loop::VirtualClock clock;
+  policy = {{"policy", "virtual clock (as fast as possible)"}};
+  return loop::run_loop(clock, rig, period_ns, n_ticks, stats, stop);
+}
+
+}  // namespace
+
+io::SimBackendConfig paper_rig_sim_config(const model::RotorDescription& rotor, double noise_rms_m,
+                                          std::uint64_t seed) {
+  const auto l = design::rotor::paper_rig_loop();
+  io::SimBackendConfig sc;
+  sc.rotor = rotor;
+  sc.plant.ts_s = l.ts_s;
+  sc.chain.amplifier_bandwidth_hz = l.amplifier_bandwidth_hz;
+  sc.chain.sensor_bandwidth_hz = l.sensor_bandwidth_hz;
+  sc.chain.delay_s = l.computation_delay_samples * l.ts_s;
+  sc.chain.noise_rms_m = noise_rms_m;
+  sc.chain.noise_seed = seed;
+  sc.speed.source = plant::SpeedProfileConfig::Source::kCommand;
+  sc.speed.max_accel_rad_s2 = 200.0;
+  return sc;
+}
+
+std::unique_ptr<control::Controller> rt_controller(const ControllerFile& f, std::uint32_t id) {
+  std::vector<design::PidAxis> pid = f.pid;
+  if (pid.size() == 1) pid.push_back(pid.front());
+  const auto cfg = rt_pid(pid, f.ts_s);
+  if (!f.state_space) return std::make_unique<control::Controller>(control::make_pid_controller(id, cfg));
+  control::OutputLimits lim;
+  for (int i = 0; i < 4; ++i) {
+    lim.u_min_A[i] = cfg.axis[static_cast<size_t>(i)].u_min_A;
+    lim.u_max_A[i] = cfg.axis[static_cast<size_t>(i)].u_max_A;
+  }
+  DiscreteStateSpace ss = f.state_space->n_inputs() == 2 ? plane_to_loop_layout(*f.state_space) : *f.state_space;
+  ss.ts_s = f.ts_s;
+  // Controller files are in the design convention y -> v with u = -v; the RT
+  // state-space block outputs the current itself (u = C x + D y).
+  ss.C = -ss.C;
+  ss.D = -ss.D;
+  return std::make_unique<control::Controller>(control::make_parallel_controller(id, cfg, ss, lim));
+}
+
+json run_rig(const json& req, const std::atomic<bool>* stop) {
+  validate_schema("rig_request", req);
+  const double seconds = req.value("seconds", 1.0);
+  const bool realtime = req.value("mode", std::string("virtual")) == "realtime";
+  const model::RotorDescription rotor = rig_rotor(req);
+  const auto loop_design = design::rotor::paper_rig_loop();
+  const RigBackend rb = make_rig_backend(req, rotor, loop_design.ts_s);
+  const double speed_rad_s = rpm_to_rad_s(req.value("speed_rpm", 0.0));
+  const ControllerFile cf = rig_controller_file(req, loop_design.ts_s);
+
+  loop::LoopConfig lc;
+  lc.period_ns = static_cast<std::int64_t>(std::llround(loop_design.ts_s * 1e9));
+  loop::RigLoop rig;
+  configure_rig_loop(rig, lc, *rb.backend, cf);
+  loop::LoopCommand cmd;
+  cmd.levitate = true;
+  cmd.speed_command_rad_s = speed_rad_s;
+  rig.command(cmd);
+
+  const std::int64_t n_ticks = static_cast<std::int64_t>(std::llround(seconds / loop_design.ts_s));
+  loop::LoopStats stats;
+  TelemetryWatch watch(rig);
+  json policy;
+  const loop::RunSummary summary = run_on_clock(req, realtime, rig, lc.period_ns, n_ticks, stats, stop, policy);
+  watch.finish();
+  rig.collect_retired();
+  const auto st = rig.status();
+  json out;
+  out["mode"] = realtime ? "realtime" : "virtual";
+  out["stopped"] = stop != nullptr && stop->load() && summary.ticks_scheduled < n_ticks;
+  out["seconds"] = seconds;
+  out["ticks_executed"] = summary.ticks_executed;
+  out["ticks_scheduled"] = summary.ticks_scheduled;
+  out["overruns"] = stats.overruns.load();
+  out["missed_periods"] = stats.missed_periods.load();
+  out["max_consecutive_overruns"] = stats.max_consecutive_overruns.load();
+  out["wake_latency_ns"] = histogram_json(stats.wake_latency_ns);
+  out["compute_ns"] = histogram_json(stats.compute_ns);
+  out["policy"] = policy;
+  out["lifecycle"] = loop::to_string(st.lifecycle);
+  out["fault"] = loop::to_string(st.fault_cause);
+  out["telemetry"] = {{"frames", watch.frames}, {"dropped", st.telemetry_dropped}};
+  const auto& max_abs = watch.max_abs;
+  const auto& max_orbit = watch.max_orbit;
+  out["max_abs_sensor_um"] = {max_abs[0] * 1e6, max_abs[1] * 1e6, max_abs[2] * 1e6, max_abs[3] * 1e6};
+  out["max_orbit_radius_um"] = {{"amb1", max_orbit[0] * 1e6}, {"disk", max_orbit[1] * 1e6}, {"amb2", max_orbit[2] * 1e6}};
+  out["io"] = rb.udp ? "udp" : "sim";
+  if (!rb.udp) out["plant_states"] = rb.plant_states;
+  if (rb.udp) {
+    const auto c = static_cast<io::UdpBackend&>(*rb.backend).counters();
+    out["udp"] = {{"packets_ok", c.packets_ok}, {"lost", c.lost}, {"reordered", c.reordered},
+                  {"bad_crc", c.bad_crc}, {"timeouts", c.timeouts}, {"malformed", c.malformed}};
+  }
+  out["controller"] = cf.kind;
+  out["active_controller_id"] = st.active_controller_id;
+  out["swaps"] = st.swaps;
+  return out;
+}
+
+}  // namespace amb::codec

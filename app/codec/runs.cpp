@@ -1,0 +1,80 @@
+#include "app/codec/runs.hpp"
+
+#include "app/codec/campaign_commands.hpp"
+#include "app/codec/campaign_config.hpp"
+#include "app/codec/design_commands.hpp"
+#include "app/codec/model_commands.hpp"
+#include "app/codec/rig_command.hpp"
+
+namespace amb::codec {
+
+using nlohmann::json;
+
+namespace {
+
+RunKind design_kind(const std::string& name, const std::string& summary) {
+  return {name, "design_request", false, summary, [name](const json& req, const RunContext& ctx) {
+            ctx.check_abort();
+            ctx.report(0, 1);
+            json out = run_design_command(name, req);
+            ctx.report(1, 1);
+            return out;
+          }};
+}
+
+RunKind model_kind(const std::string& name, const std::string& summary) {
+  return {name, "model_request", false, summary, [name](const json& req, const RunContext& ctx) {
+            ctx.check_abort();
+            ctx.report(0, 1);
+            json out = run_model_command(name, req);
+            ctx.report(1, 1);
+            return out;
+          }};
+}
+
+std::vector<RunKind> make_kinds() {
+  std::vector<RunKind> k;
+  k.push_back(design_kind("design-pid", "decentralised PID controller file with its checks"));
+  k.push_back(design_kind("design-lqg", "PID + parallel LQG (modal weighting, balanced reduction) with its checks"));
+  k.push_back(design_kind("check", "closed-loop poles, margins and ISO 14839-3 zone of a controller"));
+  k.push_back(design_kind("campbell-cl", "Campbell diagram of the rotor in closed loop with its PID"));
+  k.push_back(model_kind("modes", "natural frequencies and mode shapes"));
+  k.push_back(model_kind("campbell", "Campbell diagram and critical speeds"));
+  k.push_back(model_kind("unbalance", "steady-state unbalance response, API 684"));
+  k.push_back(model_kind("update", "model updating from impulse-test natural frequencies"));
+  k.push_back({"rig", "rig_request", true, "run the 10 kHz loop on the simulated rig for a while",
+               [](const json& req, const RunContext& ctx) {
+                 ctx.check_abort();
+                 ctx.report(0, 1);
+                 json out = run_rig(req, ctx.abort);
+                 ctx.check_abort();
+                 ctx.report(1, 1);
+                 return out;
+               }});
+  k.push_back({"frf", "frf_request", true, "FRF campaign by stepped sine (or multisine) in closed loop, G = Y U^+", run_frf,
+               check_frf_request});
+  k.push_back({"validation", "validation_request", false, "fit kx, ki, delay so the model FRF matches a measured one",
+               run_validation, check_validation_request});
+  k.push_back({"runup", "runup_request", true, "unbalance run-up with 1x tracking at three planes and Table 3", run_runup,
+               check_runup_request});
+  k.push_back({"step-test", "step_test_request", true, "20 N step disturbance at the plant input", run_step_test,
+               check_step_test_request});
+  k.push_back({"paper", "paper_request", true, "the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3",
+               run_paper, check_paper_request});
+  return k;
+}
+
+}  // namespace
+
+const std::vector<RunKind>& run_kinds() {
+  static const std::vector<RunKind> kinds = make_kinds();
+  return kinds;
+}
+
+const RunKind* find_run_kind(std::string_view name) {
+  for (const auto& k : run_kinds())
+    if (k.name == name) return &k;
+  return nullptr;
+}
+
+}  // namespace amb::codec

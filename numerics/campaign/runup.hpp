@@ -1,0 +1,131 @@
+// Unbalance run-up (paper section 5, Figs. 12-15, Table 3): the rig spins
+// from rest to the top speed under the drive's acceleration limit with an
+// unbalance at the disk, and the synchronous (1x) response at the three
+// monitored planes (AMB 1, disk, AMB 2) is tracked over speed.
+//
+// Tracking analysis: the rotor angle is integrated from the telemetry's
+// speed by the trapezoid rule, which is the plant's own (exact) rule for a
+// speed linear over a tick, so the phase reference is the unbalance's. Over
+// blocks of whole revolutions (about block_s long, at least one) a
+// least-squares fit of x = a cos(theta) + b sin(theta) + c per channel (rt/
+// ident/sine_fit.hpp, exact for a steady 1x response) gives the 1x phasors X,
+// Y of each plane. The 1x orbit is an ellipse with forward and backward
+// circular parts |X + jY| / 2 and |X - jY| / 2; its semi-major axis (their
+// sum) is the amplitude reported, the phase is that of X. The block's largest
+// instantaneous radius is reported alongside (it includes non-synchronous
+// motion).
+//
+// Resonances: peaks of the summed plane amplitudes over speed whose
+// topographic prominence (height above the higher of the two valleys that
+// separate it from higher ground) is at least `min_prominence` of their
+// height -- the tracking of a fast sweep ripples (transient ringing beats
+// with the 1x response), and a ripple is not a resonance. The first two
+// above the low speed are the 1st and 2nd resonance of Table 3; each plane's
+// value there is its largest amplitude within +-window of that speed. To
+// compare controllers at the same modes (the paper's Table 3), pass the
+// baseline's resonance speeds to table3(). API 684 figures (amplification
+// factor, separation margin) are evaluated per plane on those peaks. The low-speed value is the
+// amplitude interpolated at low_speed_rpm (900 rpm in the paper).
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <complex>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "numerics/campaign/rig_session.hpp"
+#include "numerics/model/analysis.hpp"
+
+namespace amb::campaign {
+
+struct RunupConfig {
+  double max_rpm = 10000.0;          ///< at most the rated 10,000 rpm
+  double accel_rpm_s = 10000.0 / 60; ///< drive ramp (60 s to the top speed)
+  double settle_s = 0.5;             ///< levitated at rest before spinning
+  double dwell_s = 0.2;              ///< held at the top speed at the end
+  /// Steps instead of a ramp: the speed command goes to each value in turn
+  /// (at accel_rpm_s) and is held step_dwell_s there; max_rpm is then the
+  /// largest step. Empty = one ramp to max_rpm.
+  std::vector<double> speed_steps_rpm;
+  double step_dwell_s = 2.0;
+  double block_s = 0.05;             ///< tracking block, whole revolutions
+  double min_speed_rpm = 120.0;      ///< no 1x analysis below
+  double low_speed_rpm = 900.0;      ///< Table 3's low speed
+  double resonance_window = 0.1;     ///< +- fraction of the resonance speed
+  double min_prominence = 0.3;       ///< fraction of a peak's height
+  double op_min_rpm = 8000.0, op_max_rpm = 10000.0;  ///< API 684 operating range
+  double rated_rpm = 10000.0;
+};
+
+/// Throws ConfigError (/max_rpm above rated, /accel_rpm_s <= 0, ...).
+void validate(const RunupConfig& c);
+
+inline constexpr std::array<const char*, 3> kPlaneNames = {"amb1", "disk", "amb2"};
+
+struct PlaneResponse {
+  std::complex<double> x_m{}, y_m{};  ///< 1x phasors: x = Re(X e^{j theta}), the 1x orbit
+  double amp_m = 0.0;     ///< 1x semi-major axis
+  double phase_rad = 0.0; ///< of the x phasor, relative to the unbalance
+  double radius_m = 0.0;  ///< largest |(x, y)| in the block
+};
+
+struct RunupRow {
+  int index = 0;
+  double t_s = 0.0;        ///< block middle
+  double speed_rpm = 0.0;  ///< block mean
+  std::array<PlaneResponse, 3> planes{};
+};
+
+/// Raw orbit samples of one tracking block (all motion, not only 1x).
+struct OrbitSnapshot {
+  std::string label;       ///< "low_speed", "max_response", "top_speed"
+  double speed_rpm = 0.0;
+  std::array<std::vector<double>, 3> x_m, y_m;
+};
+
+struct Table3Row {
+  std::string plane;
+  double low_m = 0.0;
+  std::optional<double> first_m, first_rpm, second_m, second_rpm;
+};
+
+struct RunupResult {
+  std::vector<RunupRow> rows;
+  std::vector<model::ResponsePeak> peaks;  ///< of the summed amplitude
+  std::array<std::vector<model::ResponsePeak>, 3> plane_peaks;  ///< API 684 per plane
+  std::vector<Table3Row> table3;
+  std::array<double, 3> max_radius_m{};
+  std::vector<OrbitSnapshot> orbits;
+  double reached_rpm = 0.0;
+  std::int64_t ticks = 0;
+  double rig_time_s = 0.0;
+};
+
+/// rig.backend must carry the unbalance; its speed source is set here
+/// (the drive follows the loop's speed command at accel_rpm_s). on_row runs
+/// on the calling thread for every block; abort is polled every block and
+/// throws CampaignAborted. A rig fault throws RigFault.
+RunupResult run_runup(const SimRig& rig, const RunupConfig& config,
+                      const std::function<void(const RunupRow&)>& on_row = {},
+                      const std::atomic<bool>* abort = nullptr);
+
+/// The same run-up on a rig driver (the live rig in real time): it spins
+/// from the current speed set-point; the unbalance is the rig's own.
+RunupResult run_runup_on(RigDriver& rig, const RunupConfig& config,
+                         const std::function<void(const RunupRow&)>& on_row = {},
+                         const std::atomic<bool>* abort = nullptr);
+
+/// Table 3 from rows (also used to recompute it from stored rows).
+/// With `resonance_rpm` (e.g. the baseline run's resonances) the values are
+/// taken around those speeds instead of this run's own peaks.
+std::vector<Table3Row> table3(const std::vector<RunupRow>& rows, const RunupConfig& config,
+                              std::vector<model::ResponsePeak>* peaks = nullptr,
+                              const std::vector<double>* resonance_rpm = nullptr);
+
+/// Indices of the prominent local maxima of a curve (see the header).
+std::vector<size_t> prominent_peaks(const std::vector<double>& y, double min_prominence);
+
+}  // namespace amb::campaign

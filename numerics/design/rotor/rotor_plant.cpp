@@ -1,0 +1,275 @@
+#include "numerics/design/rotor/rotor_plant.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "rt/core/error.hpp"
+#include "numerics/design/discretize.hpp"
+#include "numerics/design/interconnect.hpp"
+
+namespace amb::design::rotor {
+
+namespace {
+constexpr double kTwoPi = 2.0 * kPi;
+
+void finite_positive(double v, const char* field) {
+  if (!(v > 0) || !std::isfinite(v)) throw ConfigError(field, "must be a finite number > 0");
+}
+}  // namespace
+
+void validate(const DigitalLoop& l) {
+  finite_positive(l.ts_s, "/ts_s");
+  if (!(l.computation_delay_samples >= 0) || !std::isfinite(l.computation_delay_samples) ||
+      l.computation_delay_samples > 20)
+    throw ConfigError("/computation_delay_samples", "must be in [0, 20] samples");
+  finite_positive(l.amplifier_bandwidth_hz, "/amplifier_bandwidth_hz");
+  finite_positive(l.sensor_bandwidth_hz, "/sensor_bandwidth_hz");
+  if (l.pade_order < 1 || l.pade_order > 8) throw ConfigError("/pade_order", "must be in 1..8");
+}
+
+StateSpace pade_delay(double tau, int n) {
+  if (n < 1 || n > 8) throw ConfigError("/pade_order", "must be in 1..8");
+  if (!(tau >= 0) || !std::isfinite(tau)) throw ConfigError("/delay_s", "must be >= 0");
+  StateSpace ss;
+  if (tau == 0.0) {
+    ss.A = Mat::Zero(0, 0);
+    ss.B = Mat::Zero(0, 1);
+    ss.C = Mat::Zero(1, 0);
+    ss.D = Mat::Ones(1, 1);
+    return ss;
+  }
+  // e^{-p} ~ P(-p)/P(p), P(p) = sum c_k p^k, c_k = (2n-k)! n! / ((2n)! k! (n-k)!),
+  // realised in the normalised variable p = s tau (well scaled), then
+  // A = A_p / tau, B = B_p / tau.
+  std::vector<double> c(static_cast<size_t>(n + 1));
+  auto fact = [](int k) {
+    double f = 1;
+    for (int i = 2; i <= k; ++i) f *= i;
+    return f;
+  };
+  for (int k = 0; k <= n; ++k)
+    c[static_cast<size_t>(k)] = fact(2 * n - k) * fact(n) / (fact(2 * n) * fact(k) * fact(n - k));
+  const double lead = c[static_cast<size_t>(n)];
+  const double d0 = (n % 2 == 0) ? 1.0 : -1.0;
+  Mat A = Mat::Zero(n, n), B = Mat::Zero(n, 1), C = Mat::Zero(1, n);
+  for (int k = 0; k + 1 < n; ++k) A(k, k + 1) = 1.0;
+  for (int k = 0; k < n; ++k) {
+    const double a = c[static_cast<size_t>(k)] / lead;                      // denominator, monic
+    const double num = c[static_cast<size_t>(k)] * ((k % 2) ? -1.0 : 1.0) / lead;  // numerator / lead
+    A(n - 1, k) = -a;
+    C(0, k) = num - d0 * a;
+  }
+  B(n - 1, 0) = 1.0;
+  ss.A = A / tau;
+  ss.B = B / tau;
+  ss.C = C;
+  ss.D = Mat::Constant(1, 1, d0);
+  return ss;
+}
+
+StateSpace first_order_lag(double bw_hz, Eigen::Index n) {
+  const double w = kTwoPi * bw_hz;
+  StateSpace ss;
+  ss.A = -w * Mat::Identity(n, n);
+  ss.B = w * Mat::Identity(n, n);
+  ss.C = Mat::Identity(n, n);
+  ss.D = Mat::Zero(n, n);
+  return ss;
+}
+
+StateSpace pid_continuous(const PidAxis& p) {
+  validate(p);
+  // kp + ki/s + kd s wf/(s + wf) = kp + kd wf + ki/s - kd wf^2/(s + wf).
+  const double wf = kTwoPi * p.derivative_cutoff_hz;
+  StateSpace ss;
+  ss.A = Mat::Zero(2, 2);
+  ss.A(1, 1) = -wf;
+  ss.B = Mat::Ones(2, 1);
+  ss.C = Mat(1, 2);
+  ss.C << p.ki, -p.kd * wf * wf;
+  ss.D = Mat::Constant(1, 1, p.kp + p.kd * wf);
+  return ss;
+}
+
+StateSpace pid_continuous(const std::vector<PidAxis>& axes) {
+  if (axes.empty()) throw ConfigError("/pid", "at least one axis");
+  StateSpace all = pid_continuous(axes[0]);
+  for (size_t i = 1; i < axes.size(); ++i) all = append(all, pid_continuous(axes[i]));
+  return all;
+}
+
+namespace {
+
+// Command -> delay -> amplifier -> rotor (currents) -> sensor, for `n` channels;
+// the rotor is given with exactly n current inputs and n sensor outputs.
+StateSpace chain(const StateSpace& rotor, const DigitalLoop& l, Eigen::Index n, bool with_delay) {
+  StateSpace front = first_order_lag(l.amplifier_bandwidth_hz, n);
+  if (with_delay) {
+    const double tau = (l.computation_delay_samples + 0.5) * l.ts_s;
+    StateSpace d = pade_delay(tau, l.pade_order);
+    StateSpace dn = d;
+    for (Eigen::Index i = 1; i < n; ++i) dn = append(dn, d);
+    front = series(dn, front);
+  }
+  return series(series(front, rotor), first_order_lag(l.sensor_bandwidth_hz, n));
+}
+
+StateSpace current_to_sensor(const model::PlaneModel& pm) {
+  StateSpace s;
+  const Eigen::Index na = pm.n_current_inputs;
+  s.A = pm.ss.A;
+  s.B = pm.ss.B.leftCols(na);
+  s.C = pm.ss.C.topRows(na);
+  s.D = pm.ss.D.topLeftCorner(na, na);
+  return s;
+}
+
+}  // namespace
+
+PlanePlant plane_plant(const model::FemModel& m, const DigitalLoop& l, const model::PlaneModelOptions& o) {
+  validate(l);
+  PlanePlant p;
+  p.rotor = model::plane_modal_model(m, o);
+  const StateSpace r = current_to_sensor(p.rotor);
+  const Eigen::Index na = p.rotor.n_current_inputs;
+  p.continuous = chain(r, l, na, true);
+  // Exact: hold + fractional delay at the input of amplifier-rotor-sensor.
+  p.discrete = c2d_zoh_delay(chain(r, l, na, false), l.ts_s, l.computation_delay_samples * l.ts_s);
+  for (Eigen::Index i = 0; i < na; ++i) {
+    p.continuous.input_names.push_back("i_cmd_amb" + std::to_string(i + 1));
+    p.continuous.output_names.push_back("y_sensor" + std::to_string(i + 1));
+  }
+  p.discrete.input_names = p.continuous.input_names;
+  p.discrete.output_names = p.continuous.output_names;
+  return p;
+}
+
+StabilisedPlant pid_stabilised(const PlanePlant& p, const std::vector<PidAxis>& pid) {
+  if (static_cast<Eigen::Index>(pid.size()) != p.continuous.n_inputs())
+    throw ConfigError("/pid", "needs one PID per AMB (" + std::to_string(p.continuous.n_inputs()) + ")");
+  StabilisedPlant s;
+  s.continuous = feedback(p.continuous, pid_continuous(pid), -1);
+  s.discrete = feedback(p.discrete, pid_realization(pid), -1);
+  s.continuous.input_names = p.continuous.input_names;
+  s.continuous.output_names = p.continuous.output_names;
+  s.discrete.input_names = p.discrete.input_names;
+  s.discrete.output_names = p.discrete.output_names;
+  return s;
+}
+
+namespace {
+
+// The rotor in a pseudo-modal basis at speed, current commands [x..., y...]
+// -> sensor displacements [x..., y...] (first-order form, gyroscopics at w).
+struct ProjectedRotor {
+  Mat T, Mr, Kr, Cr, Gr, Bq, Cq;
+  Eigen::LLT<Mat> llt;
+
+  ProjectedRotor(const model::FemModel& m, int basis_modes) {
+    const auto b = model::Boundary::kAmbLevitated;
+    T = model::pseudo_modal_basis(m, b, basis_modes);
+    Mr = T.transpose() * m.M * T;
+    Kr = T.transpose() * m.K(b) * T;
+    Cr = T.transpose() * m.C(b) * T;
+    Gr = T.transpose() * m.G * T;
+    llt.compute(Mr);
+    Bq = T.transpose() * m.amb_current_input();
+    Cq = m.displacement_output(m.amb_sensor_nodes) * T;
+  }
+
+  [[nodiscard]] StateSpace at(double w) const {
+    const Eigen::Index nb = T.cols(), ni = Bq.cols(), no = Cq.rows();
+    StateSpace r;
+    r.A = Mat::Zero(2 * nb, 2 * nb);
+    r.A.topRightCorner(nb, nb).setIdentity();
+    r.A.bottomLeftCorner(nb, nb) = -llt.solve(Kr);
+    r.A.bottomRightCorner(nb, nb) = -llt.solve(Cr + w * Gr);
+    r.B = Mat::Zero(2 * nb, ni);
+    r.B.bottomRows(nb) = llt.solve(Bq);
+    r.C = Mat::Zero(no, 2 * nb);
+    r.C.leftCols(nb) = Cq;
+    r.D = Mat::Zero(no, ni);
+    return r;
+  }
+};
+
+}  // namespace
+
+std::vector<DiscreteStateSpace> plants_at_speeds(const model::FemModel& m, const DigitalLoop& l,
+                                                 const std::vector<double>& omegas_rad_s, int basis_modes) {
+  validate(l);
+  const Eigen::Index na = static_cast<Eigen::Index>(m.amb_actuator_nodes.size());
+  const ProjectedRotor rotor(m, basis_modes);
+  std::vector<DiscreteStateSpace> out;
+  for (double w : omegas_rad_s) {
+    if (!std::isfinite(w) || w < 0) throw ConfigError("/speed", "must be finite and >= 0");
+    DiscreteStateSpace p =
+        c2d_zoh_delay(chain(rotor.at(w), l, 2 * na, false), l.ts_s, l.computation_delay_samples * l.ts_s);
+    for (const char* plane : {"x", "y"}) {
+      for (Eigen::Index i = 0; i < na; ++i) {
+        p.input_names.push_back("i_cmd_amb" + std::to_string(i + 1) + plane);
+        p.output_names.push_back("y_sensor" + std::to_string(i + 1) + plane);
+      }
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+DiscreteStateSpace plant_at_speed(const model::FemModel& m, const DigitalLoop& l, double omega_rad_s,
+                                  int basis_modes) {
+  return plants_at_speeds(m, l, {omega_rad_s}, basis_modes).front();
+}
+
+model::CampbellResult closed_loop_campbell(const model::FemModel& m, const DigitalLoop& l,
+                                           const std::vector<PidAxis>& pid, const std::vector<double>& speeds_rpm,
+                                           int n_branches, int basis_modes) {
+  validate(l);
+  const Eigen::Index na = static_cast<Eigen::Index>(m.amb_actuator_nodes.size());
+  if (static_cast<Eigen::Index>(pid.size()) != na)
+    throw ConfigError("/pid", "needs one PID per AMB (" + std::to_string(na) + ")");
+  const ProjectedRotor rotor(m, basis_modes);
+  const Eigen::Index nb = rotor.T.cols();
+  std::vector<PidAxis> axes = pid;
+  axes.insert(axes.end(), pid.begin(), pid.end());  // [1x, 2x, 1y, 2y]
+  const StateSpace C = pid_continuous(axes);
+  // State offset of the rotor inside chain(): delays then amplifiers.
+  const Eigen::Index n_front = 2 * na * l.pade_order + 2 * na;
+  return model::track_campbell(speeds_rpm, n_branches, [&](double w) {
+    const StateSpace loop = feedback(chain(rotor.at(w), l, 2 * na, true), C, -1);
+    Eigen::EigenSolver<Mat> es(loop.A, true);
+    if (es.info() != Eigen::Success) throw NumericError("closed_loop_campbell: eigensolver failed");
+    std::vector<model::DampedMode> modes;
+    for (Eigen::Index j = 0; j < loop.A.rows(); ++j) {
+      const cdouble lam = es.eigenvalues()(j);
+      if (lam.imag() <= 0) continue;
+      const CVec q = rotor.T.cast<cdouble>() * es.eigenvectors().col(j).segment(n_front, nb);
+      if (q.norm() < 1e-12 * es.eigenvectors().col(j).norm()) continue;  // no rotor motion
+      modes.push_back(model::make_mode(m, lam, q));
+    }
+    return modes;
+  });
+}
+
+DigitalLoop paper_rig_loop() { return DigitalLoop{}; }
+
+std::vector<PidAxis> paper_rig_pid() {
+  // Tuned on the updated paper rig (docs/PAPER_RIG.md, "Default PID"): a
+  // stable discrete loop with the delays, ISO 14839-3 zones A and C, and the
+  // closed-loop Campbell ordering of the paper's Fig. 9 (1st bending, then
+  // two close bearing modes). Derivative filter discretised by Tustin (the RT
+  // PID runs the same recursion, rt/control/pid.hpp tustin_derivative): with
+  // backward Euler the 4th bending mode's sensitivity peak rises from 4.3
+  // (zone C) to 8.1 (zone D).
+  PidAxis p;
+  p.kp = 1.25e4;
+  p.ki = 1.0e5;
+  p.kd = 16.0;
+  p.derivative_cutoff_hz = 2000.0;
+  p.output_limit = 2.0;
+  p.ts_s = 1e-4;
+  p.derivative = DerivativeDiscretization::kTustin;
+  return {p, p};
+}
+
+}  // namespace amb::design::rotor

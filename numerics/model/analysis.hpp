@@ -1,0 +1,157 @@
+// Rotordynamic analyses on the assembled FEM model: damped modes at a speed,
+// the Campbell diagram with mode tracking, critical speeds, the steady-state
+// unbalance response over speed, and the API 684 amplification factor and
+// separation margin from its peaks.
+//
+// Damped modes come from the first-order form
+//   [q; q']' = [0 I; -M^-1 K, -M^-1 (C + Omega G)] [q; q'],
+// an eigenproblem of size 2 n_dof solved densely (Eigen's real Schur based
+// EigenSolver): rotors of a few hundred DOF are the norm here, and the dense
+// solve is exact and robust where shift-invert would need tuning.
+//
+// Whirl: for a mode e^{lambda t}, Im lambda > 0, with complex x and y
+// amplitudes X, Y at a node, the orbit turns counter-clockwise (x towards y,
+// the spin direction for Omega > 0) when Im(X conj(Y)) > 0 (X = 1, Y = -i is
+// x = cos, y = sin). The amplitude-weighted directivity
+//   D = sum 2 Im(X conj Y) / sum (|X|^2 + |Y|^2)  in [-1, 1]
+// classifies the mode: D > 0.05 Forward, D < -0.05 Backward, else Mixed;
+// real modes (overdamped, or the unstable rigid AMB modes) have no whirl.
+//
+// The Campbell diagram is computed in a pseudo-modal basis: the undamped
+// planar modes of each plane (with supports, at standstill), the lowest
+// `basis_modes` of them, onto which M, K, C and G(Omega) are projected. The
+// lowest branches converge fast in the basis size (a test compares with the
+// full model), and it turns a 400-state eigenproblem per speed into an
+// 80-state one.
+//
+// Mode tracking along the Campbell diagram pairs the modes at consecutive
+// speeds by the modal assurance criterion of their displacement shapes
+// (greedy on the largest MAC), so crossing branches keep their identity.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "numerics/model/fem.hpp"
+
+namespace amb::model {
+
+enum class Whirl { kForward, kBackward, kMixed, kNone };
+const char* to_string(Whirl w);
+
+struct DampedMode {
+  cdouble eigenvalue;         ///< 1/s
+  double damped_freq_hz = 0;  ///< |Im lambda| / 2 pi
+  double natural_freq_hz = 0; ///< |lambda| / 2 pi
+  double zeta = 0;            ///< -Re lambda / |lambda|  (negative: unstable)
+  Whirl whirl = Whirl::kNone;
+  CVec shape;                 ///< displacement part, n_dof, max entry 1
+};
+
+/// Modes at spin speed Omega [rad/s], with Im(lambda) >= 0 (one of each pair),
+/// sorted by damped frequency, then natural frequency. At most `max_modes`
+/// (all when <= 0).
+std::vector<DampedMode> damped_modes(const FemModel& model, Boundary b, double omega_rad_s,
+                                     int max_modes = 0);
+
+struct CampbellBranch {
+  std::vector<double> freq_hz;  ///< damped frequency at each speed
+  std::vector<double> zeta;
+  Whirl whirl = Whirl::kNone;    ///< dominant classification over speeds > 0
+};
+
+struct CriticalSpeed {
+  int branch = 0;
+  double speed_rpm = 0;
+  double freq_hz = 0;
+  Whirl whirl = Whirl::kNone;
+};
+
+struct CampbellResult {
+  std::vector<double> speeds_rpm;
+  std::vector<CampbellBranch> branches;  ///< ordered by frequency at the first speed
+  /// Crossings of the branches with the 1x line f = rpm/60, in speed order;
+  /// forward whirl branches are the ones unbalance excites.
+  std::vector<CriticalSpeed> critical_speeds;
+};
+
+/// Campbell diagram: `n_branches` lowest oscillatory modes tracked over the
+/// given speeds (rpm, ascending). Throws ConfigError for an empty or
+/// non-ascending speed list.
+/// basis_modes <= 0 means the complete basis (all modes: the full model).
+CampbellResult campbell(const FemModel& model, Boundary b, const std::vector<double>& speeds_rpm,
+                        int n_branches, int basis_modes = 24);
+
+/// The mode tracking of campbell() for any speed-dependent system whose
+/// modes can be given as displacement shapes in the model's DOFs (e.g. the
+/// rotor in closed loop with its AMB controller, numerics/design/rotor):
+/// `modes_at(omega_rad_s)` returns the modes at a speed (any order; only
+/// those with Im lambda > 0 are tracked).
+CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branches,
+                              const std::function<std::vector<DampedMode>(double)>& modes_at);
+
+/// A DampedMode from an eigenvalue and its displacement shape (n_dof,
+/// normalised here), with frequency, damping and whirl filled in.
+DampedMode make_mode(const FemModel& model, cdouble eigenvalue, CVec displacement_shape);
+
+/// Projection basis of the pseudo-modal method: columns are the lowest
+/// `modes_per_plane` undamped planar modes of the x and of the y plane, laid
+/// out in the global DOF order (n_dof x 2 modes_per_plane).
+Mat pseudo_modal_basis(const FemModel& model, Boundary b, int modes_per_plane);
+
+/// Unbalance m*e [kg m] at a node, angular position phase_rad at t = 0.
+struct Unbalance {
+  int node = 0;
+  double mass_eccentricity_kg_m = 0;
+  double phase_rad = 0;
+};
+
+struct OrbitResponse {
+  cdouble x, y;             ///< complex amplitudes, m: x(t) = Re(X e^{i Omega t})
+  double major_m = 0;       ///< orbit major semi-axis (the "orbit radius")
+  double minor_m = 0;
+  double forward_m = 0, backward_m = 0;  ///< circular components
+};
+
+struct UnbalanceResponse {
+  std::vector<double> speeds_rpm;
+  std::vector<int> nodes;
+  /// response[speed][node]
+  std::vector<std::vector<OrbitResponse>> response;
+};
+
+/// Orbit of a node from its complex x and y amplitudes.
+OrbitResponse orbit(cdouble x, cdouble y);
+
+/// Steady-state synchronous response: (K - W^2 M + i W (C + W G)) Q = F with
+/// F_x = m e W^2 e^{i phase}, F_y = -i F_x (a force turning with the rotor).
+UnbalanceResponse unbalance_response(const FemModel& model, Boundary b,
+                                     const std::vector<double>& speeds_rpm,
+                                     const std::vector<Unbalance>& unbalance,
+                                     const std::vector<int>& nodes);
+
+/// API 684 (and API 617) evaluation of one response peak.
+struct ResponsePeak {
+  double speed_rpm = 0;     ///< Nc
+  double amplitude_m = 0;
+  std::optional<double> n1_rpm, n2_rpm;  ///< half-power (peak/sqrt 2) points, when inside the sweep
+  std::optional<double> amplification_factor;  ///< AF = Nc / (N2 - N1)
+  double separation_margin_pct = 0;   ///< distance to the operating range, % of the nearer limit
+  double required_margin_pct = 0;     ///< API 617: 0 if AF < 2.5, else below-range
+                                      ///< min(16, 17(1 - 1/(AF-1.5))), above-range
+                                      ///< min(26, 10 + 17(1 - 1/(AF-1.5)))
+  bool inside_operating_range = false;
+  bool margin_ok = true;
+};
+
+/// Local maxima of an amplitude curve (rpm ascending) that stand above both
+/// neighbours and above `min_prominence` x the curve's maximum, evaluated
+/// against the operating range [op_min_rpm, op_max_rpm]. The peak is refined
+/// by a parabola through the three points around it.
+std::vector<ResponsePeak> find_peaks(const std::vector<double>& speeds_rpm,
+                                     const std::vector<double>& amplitude_m, double op_min_rpm,
+                                     double op_max_rpm, double min_prominence = 0.05);
+
+}  // namespace amb::model

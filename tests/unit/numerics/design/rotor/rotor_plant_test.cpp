@@ -1,0 +1,130 @@
+// The rotor design plant: pieces against closed forms.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rt/core/error.hpp"
+#include "numerics/design/checks.hpp"
+#include "numerics/design/interconnect.hpp"
+#include "numerics/design/rotor/paper_lqg.hpp"
+#include "numerics/design/rotor/rotor_plant.hpp"
+#include "numerics/model/presets.hpp"
+
+namespace amb::design::rotor {
+namespace {
+
+cdouble eval(const StateSpace& s, cdouble sv) {
+  const Eigen::Index n = s.A.rows();
+  const CMat M = sv * CMat::Identity(n, n) - s.A.cast<cdouble>();
+  return (s.C.cast<cdouble>() * M.partialPivLu().solve(s.B.cast<cdouble>()) + s.D.cast<cdouble>())(0, 0);
+}
+
+// Pade [n/n] of e^{-s tau}: all-pass (|H| = 1 exactly for a real-coefficient
+// P(-s)/P(s)) and the phase error of order (w tau)^{2n+1}; at w tau = 0.5 the
+// [3/3] phase error is about 0.5^7/ (something ~ 1e4) -> below 1e-5 rad.
+TEST(PadeDelay, AllPassWithPhaseOfThePureDelay) {
+  const double tau = 150e-6;
+  const auto d = pade_delay(tau, 3);
+  for (double w : {100.0, 1000.0, 0.5 / tau}) {
+    const cdouble h = eval(d, cdouble(0, w));
+    EXPECT_NEAR(std::abs(h), 1.0, 1e-12) << w;
+    EXPECT_NEAR(std::arg(h), -w * tau, 1e-5) << w;
+  }
+  EXPECT_THROW(pade_delay(tau, 0), ConfigError);
+}
+
+// The continuous PID equals kp + ki/s + kd s/(1 + s/wf) at any s.
+TEST(PidContinuous, MatchesTheTransferFunction) {
+  PidAxis p;
+  p.kp = 2e4;
+  p.ki = 3e5;
+  p.kd = 12;
+  p.derivative_cutoff_hz = 1500;
+  const auto c = pid_continuous(p);
+  const double wf = 2 * kPi * p.derivative_cutoff_hz;
+  for (double w : {1.0, 300.0, 5000.0}) {
+    const cdouble s(0, w);
+    const cdouble expected = p.kp + p.ki / s + p.kd * s / (1.0 + s / wf);
+    EXPECT_LT(std::abs(eval(c, s) - expected) / std::abs(expected), 1e-12) << w;
+  }
+}
+
+// At low frequency the digital loop is transparent: the plane plant's DC gain
+// equals the rotor's static compliance through the AMB gains, which follows
+// from the modal model alone: G(0) = -C A^-1 B of the rotor part (amplifier
+// and sensor have unit DC gain, a delay has none). 1e-9: two exact solves.
+TEST(PlanePlant, DcGainIsTheRotorsAndDiscreteMatchesContinuousAtLowFrequency) {
+  const auto m = model::assemble(model::paper_rig());
+  const auto loop = paper_rig_loop();
+  const auto p = plane_plant(m, loop);
+  const auto& r = p.rotor.ss;
+  const Mat G0_rotor = -(r.C.topRows(2) * r.A.partialPivLu().solve(r.B.leftCols(2)));
+  const Mat G0 = -(p.continuous.C * p.continuous.A.partialPivLu().solve(p.continuous.B)) + p.continuous.D;
+  EXPECT_LT((G0 - G0_rotor).norm() / G0_rotor.norm(), 1e-9);
+  // Discrete at z = 1 equals the continuous DC gain (ZOH preserves DC).
+  const Eigen::Index nd = p.discrete.A.rows();
+  const Mat Gd0 = p.discrete.C * (Mat::Identity(nd, nd) - p.discrete.A).partialPivLu().solve(p.discrete.B) + p.discrete.D;
+  EXPECT_LT((Gd0 - G0).norm() / G0.norm(), 1e-8);
+  // The open-loop AMB rotor is unstable (two real unstable rigid modes).
+  EXPECT_GT(closed_loop_stability(p.discrete, static_gain(Mat::Zero(2, 2), loop.ts_s)).max_modulus, 1.0);
+}
+
+TEST(PidStabilised, DefaultPidLevitatesThePaperRig) {
+  const auto m = model::assemble(model::paper_rig());
+  const auto p = plane_plant(m, paper_rig_loop());
+  const auto st = closed_loop_stability(p.discrete, pid_realization(paper_rig_pid()));
+  EXPECT_TRUE(st.stable) << st.max_modulus;
+  const auto s = pid_stabilised(p, paper_rig_pid());
+  // Continuous counterpart stable too (needed for the LQG design).
+  Eigen::EigenSolver<Mat> es(s.continuous.A);
+  EXPECT_LT(es.eigenvalues().real().maxCoeff(), 0.0);
+  EXPECT_THROW(pid_stabilised(p, {paper_rig_pid().front()}), ConfigError);
+}
+
+TEST(DigitalLoop, BadValuesNameTheField) {
+  DigitalLoop l;
+  l.ts_s = 0;
+  try {
+    validate(l);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "/ts_s");
+  }
+  l = DigitalLoop{};
+  l.computation_delay_samples = -1;
+  try {
+    validate(l);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "/computation_delay_samples");
+  }
+}
+
+}  // namespace
+}  // namespace amb::design::rotor
+
+namespace amb::design::rotor {
+namespace {
+
+// Fig. 9's pattern on the paper rig in closed loop with the default PID:
+// three forward critical speeds below 10,000 rpm, the first a lightly damped
+// (bending) mode, the 2nd and 3rd (bearing modes) within 10% of each other.
+// (The paper's first is near 3000 rpm; ours is at ~4700 rpm, see
+// docs/PAPER_RIG.md -- not asserted here because it does not hold.)
+TEST(ClosedLoopCampbell, PaperRigShowsThreeCriticalSpeedsWithTheSecondAndThirdClose) {
+  const auto m = model::assemble(model::paper_rig());
+  std::vector<double> rpm;
+  for (int k = 0; k <= 60; ++k) rpm.push_back(200.0 * k);
+  const auto c = closed_loop_campbell(m, paper_rig_loop(), paper_rig_pid(), rpm, 8);
+  std::vector<model::CriticalSpeed> fwd;
+  for (const auto& s : c.critical_speeds)
+    if (s.whirl == model::Whirl::kForward && s.speed_rpm > 500 && s.speed_rpm < 10000) fwd.push_back(s);
+  ASSERT_EQ(fwd.size(), 3u);
+  EXPECT_LT(std::abs(fwd[2].speed_rpm / fwd[1].speed_rpm - 1.0), 0.10);
+  const auto& first = c.branches[static_cast<size_t>(fwd[0].branch)];
+  EXPECT_LT(first.zeta.front(), 0.1);  // a lightly damped (bending) mode
+  EXPECT_GT(c.branches[static_cast<size_t>(fwd[1].branch)].zeta.front(), first.zeta.front());
+}
+
+}  // namespace
+}  // namespace amb::design::rotor
