@@ -6,8 +6,25 @@ namespace amb::daemon {
 
 using nlohmann::json;
 
+namespace {
+// A daemon starts with no alarm: whatever the log holds from before counts as cleared.
+std::int64_t newest_event_id(Store& store) {
+  try {
+    const Page p = store.rig_events(std::nullopt, 1);
+    if (!p.items.empty()) return p.items.front().value("id", std::int64_t{0});
+  } catch (const std::exception&) {
+  }
+  return 0;
+}
+}  // namespace
+
 EventLog::EventLog(Store& store, StreamHub& hub, std::size_t capacity)
-    : store_(store), hub_(hub), capacity_(capacity), thread_([this] { writer(); }) {}
+    : store_(store),
+      hub_(hub),
+      capacity_(capacity),
+      last_stored_id_(newest_event_id(store)),
+      cleared_through_(last_stored_id_),
+      thread_([this] { writer(); }) {}
 
 EventLog::~EventLog() {
   {
@@ -40,9 +57,15 @@ json EventLog::alarm() const {
   return alarm_;
 }
 
+std::int64_t EventLog::alarm_cleared_through() const {
+  std::lock_guard lock(mutex_);
+  return cleared_through_;
+}
+
 void EventLog::clear_alarm() {
   std::lock_guard lock(mutex_);
   alarm_ = nullptr;
+  cleared_through_ = last_stored_id_;
 }
 
 std::uint64_t EventLog::dropped() const {
@@ -76,9 +99,14 @@ void EventLog::writer() {
                    e.speed_rpm.value_or(0.0), e.controller.c_str(), e.detail.dump().c_str());
       std::fflush(stderr);
     }
+    // The alarm is in the rig state before the stream announces it: a page
+    // that sees the event and then polls finds it there.
+    lock.lock();
+    if (stored.contains("id") && stored["id"].is_number_integer()) last_stored_id_ = stored["id"].get<std::int64_t>();
+    if (e.severity == "alarm") alarm_ = stored;
+    lock.unlock();
     hub_.publish_event({{"type", "rig_event"}, {"event", stored}});
     lock.lock();
-    if (e.severity == "alarm") alarm_ = stored;
     writing_ = false;
     if (queue_.empty()) idle_cv_.notify_all();
   }

@@ -35,6 +35,11 @@ class EventLog {
   void flush();
   /// The newest alarm since the last clear_alarm() (as stored), or null.
   [[nodiscard]] nlohmann::json alarm() const;
+  /// The id of the newest event stored when the alarm was last cleared (0:
+  /// never). A reader that shows an alarm with a larger id keeps showing it
+  /// on a state that says `alarm: null` -- that state was taken before the
+  /// alarm was stored, not after a clear.
+  [[nodiscard]] std::int64_t alarm_cleared_through() const;
   void clear_alarm();
   [[nodiscard]] std::uint64_t dropped() const;
 
@@ -50,6 +55,7 @@ class EventLog {
   bool stopping_ = false, writing_ = false;
   std::uint64_t dropped_ = 0;
   nlohmann::json alarm_;
+  std::int64_t last_stored_id_ = 0, cleared_through_ = 0;
   std::thread thread_;
 };
 

@@ -351,6 +351,7 @@ json LiveRig::state() const {
                 {"remaining_s", st.trial_remaining_s},
                 {"previous_controller_id", st.trial_active ? json(st.trial_previous_id) : json(nullptr)}};
   s["alarm"] = events_ != nullptr ? events_->alarm() : json(nullptr);
+  s["alarm_cleared_through"] = events_ != nullptr ? events_->alarm_cleared_through() : 0;
   {
     std::lock_guard lock(mutex_);
     s["speed_command_rpm"] = cmd_.speed_command_rad_s * kRpmPerRadS;

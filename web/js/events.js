@@ -1,10 +1,12 @@
 // The rig's supervision events: the alarm banner at the top of every tab and the event log on the rig tab.
 //
-// Two sources feed both, and they do not arrive in a fixed order. The daemon publishes each event on the
-// WebSocket ({type:"rig_event", event}) a moment before it becomes `rig.alarm` in GET /api/v1/rig, so a
-// poll answered just after a live alarm can still say `alarm: null`. The banner therefore trusts a live
-// alarm until a rig state requested well after it (ALARM_SETTLE_MS) says there is none, or until this page
-// clears the fault itself. The log is one list keyed by event id: the REST pages (newest first, paged by
+// Two sources feed both, and they do not arrive in a fixed order. The daemon stores an alarm (it becomes
+// `rig.alarm` in GET /api/v1/rig) and then publishes it on the WebSocket ({type:"rig_event", event}); a
+// rig state taken just before the alarm was stored can reach the page after the event. So a state that
+// says `alarm: null` clears the banner only when its `alarm_cleared_through` (the newest event id at the
+// last clear) covers the alarm shown: then the alarm was cleared, not yet unknown. Events without an id
+// (the database failed) fall back to time: the banner trusts a live alarm until a rig state requested
+// well after it (ALARM_SETTLE_MS) says there is none, or until this page clears the fault itself. The log is one list keyed by event id: the REST pages (newest first, paged by
 // cursor) and the live events merge into it, so an event seen both ways shows once.
 
 import { api, fmt, fmtTime, el, status } from './api.js';
@@ -112,8 +114,11 @@ export class EventsPanel {
       this.showAlarm(this.liveAlarm ? this.liveAlarm.event : s.alarm);
       return;
     }
+    const shownId = this.alarm && typeof this.alarm.id === "number" ? this.alarm.id : NaN;
+    const through = Number(s.alarm_cleared_through);
+    if (!meta.cleared && Number.isFinite(shownId) && Number.isFinite(through) && shownId > through) return;
     const asked = meta.requestedAt ?? performance.now();
-    if (this.liveAlarm && asked < this.liveAlarm.receivedAt + ALARM_SETTLE_MS && !meta.cleared) return;
+    if (this.liveAlarm && !Number.isFinite(shownId) && asked < this.liveAlarm.receivedAt + ALARM_SETTLE_MS && !meta.cleared) return;
     this.liveAlarm = null;
     this.showAlarm(null);
   }
