@@ -162,6 +162,9 @@ ActivationReport check_activation(const RigProfile& profile, const codec::Contro
   ActivationReport r;
   r.profile_name = profile.name;
   r.profile_source = profile.source;
+  r.profile_io = profile.io;
+  r.rotor_mass_kg = fem.total_mass_kg;
+  r.rotor_nodes = fem.n_nodes();
   r.timing = timing;
   r.delay_margin_floor_s = policy.delay_margin_floor_s;
   r.required_delay_margin_s = timing.deadline_paced ? timing.wake_latency_p999_s + timing.compute_p999_s : 0.0;
@@ -228,7 +231,8 @@ json to_json(const ActivationReport& r) {
            {{"deadline_paced", r.timing.deadline_paced},
             {"wake_latency_p999_s", r.timing.wake_latency_p999_s},
             {"compute_p999_s", r.timing.compute_p999_s}}},
-          {"profile", {{"name", r.profile_name}, {"source", r.profile_source}}},
+          {"profile", {{"name", r.profile_name}, {"source", r.profile_source}, {"io", r.profile_io},
+                       {"rotor_mass_kg", r.rotor_mass_kg}, {"rotor_nodes", r.rotor_nodes}}},
           {"override", r.override_reason ? json{{"reason", *r.override_reason}} : json(nullptr)},
           {"overridable", r.overridable},
           {"speeds", speeds},

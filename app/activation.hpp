@@ -85,7 +85,9 @@ struct ActivationReport {
   double required_delay_margin_s = 0.0;   ///< from the timing (0 on simulated pacing)
   double delay_margin_floor_s = 0.0;
   LoopTiming timing;
-  std::string profile_name, profile_source;
+  std::string profile_name, profile_source, profile_io;
+  double rotor_mass_kg = 0.0;  ///< of the FEM model the checks assembled (which rotor was judged)
+  int rotor_nodes = 0;
   std::optional<std::string> override_reason;
   bool overridable = false;  ///< an override with a reason would be accepted
   double elapsed_s = 0.0;

@@ -87,6 +87,11 @@ if(Python3_FOUND)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_safety_test.py
             --ambd $<TARGET_FILE:ambd> --amb $<TARGET_FILE:amb>)
   set_tests_properties(daemon.safety PROPERTIES LABELS integration TIMEOUT 900 RUN_SERIAL TRUE)
+  # Hardware (--io udp, a rig peer on loopback): the activation checks judge the rotor of --rig-model.
+  add_test(NAME daemon.udp_profile
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_udp_profile_test.py
+            --ambd $<TARGET_FILE:ambd> --rig-peer $<TARGET_FILE:amb_rig_peer>)
+  set_tests_properties(daemon.udp_profile PROPERTIES LABELS integration TIMEOUT 300)
   add_test(NAME daemon.live_campaigns
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/ambd_live_campaign_test.py
             --ambd $<TARGET_FILE:ambd>)

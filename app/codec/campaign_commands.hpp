@@ -10,10 +10,13 @@
 // find out by how much.
 #pragma once
 
+#include <chrono>
 #include <nlohmann/json.hpp>
 
 #include "numerics/campaign/rig_session.hpp"
+#include "app/codec/design_commands.hpp"
 #include "app/codec/runs.hpp"
+#include "numerics/model/rotor.hpp"
 
 namespace amb::codec {
 
@@ -32,5 +35,23 @@ std::string table3_csv(const nlohmann::json& paper_result);
 /// The simulated rig of a request (rotor/preset, rig deviations, controller
 /// file or the paper PID). Exposed for tests.
 campaign::SimRig request_sim_rig(const nlohmann::json& request);
+
+// --- shared by the campaign codecs (campaign_commands.cpp, runup_job.cpp,
+// paper_study.cpp) ------------------------------------------------------------
+
+/// The paper rig's hardware around `rotor`, with the truth deviations of the
+/// request's `rig` object, running controller file `cf` (its PID as the safe
+/// controller, its state-space part offered on top).
+campaign::SimRig simulated_rig(const model::RotorDescription& rotor, const nlohmann::json& rig, const ControllerFile& cf);
+/// The request's controller file, or the paper PID; throws ConfigError unless it runs at the rig's 1e-4 s.
+ControllerFile request_controller(const nlohmann::json& request);
+/// The rotor of a campaign request; the paper rig when neither rotor nor preset is given.
+model::RotorDescription campaign_rotor(const nlohmann::json& request);
+/// The truth deviations of a simulated rig, as a result reports them.
+nlohmann::json rig_truth_json(const campaign::SimRig& rig);
+/// A live campaign runs on the daemon's rig as it is: refuses (ConfigError)
+/// what only a private simulated rig can honour, and a CLI without a rig.
+void check_live(const nlohmann::json& request, const RunContext& ctx);
+double seconds_since(std::chrono::steady_clock::time_point t0);
 
 }  // namespace amb::codec

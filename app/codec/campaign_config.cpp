@@ -131,7 +131,9 @@ void check_frf_request(const json& req) {
   campaign::validate(c, design::rotor::paper_rig_loop().ts_s, loop::LoopConfig{}.amplifier_limit_A);
 }
 
-void check_runup_request(const json& req) {
+void check_runup_request(const json& req) { (void)checked_runup_plan(req); }
+
+campaign::RunupPlan checked_runup_plan(const json& req) {
   const campaign::RunupConfig c = runup_config(req);
   const bool steps_only = req.contains("speed_steps_rpm") && !req.contains("max_rpm");
   const std::string top = steps_only ? "/speed_steps_rpm" : "/max_rpm";
@@ -157,7 +159,7 @@ void check_runup_request(const json& req) {
                       "the API 684 operating range is op_min_rpm " + num(c.op_min_rpm) + if_default(req, "op_min_rpm") +
                           " to op_max_rpm " + num(c.op_max_rpm) + if_default(req, "op_max_rpm") +
                           ": its lower end must not be above its upper end");
-  campaign::validate(c);
+  return campaign::plan_runup(c);
 }
 
 void check_step_test_request(const json& req) {

@@ -35,7 +35,10 @@ campaign::StepTestConfig step_test_config(const nlohmann::json& request);
 /// record longer than its discarded part, then campaign::validate.
 void check_frf_request(const nlohmann::json& request);
 /// max_rpm above the low-speed row's speed, table3_at_rpm within (0,
-/// max_rpm], the API 684 operating range ascending, then campaign::validate.
+/// max_rpm], the API 684 operating range ascending, then the plan
+/// (campaign::plan_runup validates the configuration).
+campaign::RunupPlan checked_runup_plan(const nlohmann::json& request);
+/// checked_runup_plan, for what only needs the verdict.
 void check_runup_request(const nlohmann::json& request);
 /// The record (duration_s) covers the step (t_on_s) and the plateau window
 /// after it, then campaign::validate.

@@ -5,6 +5,8 @@
 #include "app/codec/design_commands.hpp"
 #include "app/codec/model_commands.hpp"
 #include "app/codec/rig_command.hpp"
+#include "app/codec/runup_job.hpp"
+#include "app/codec/schema.hpp"
 
 namespace amb::codec {
 
@@ -12,24 +14,39 @@ using nlohmann::json;
 
 namespace {
 
+using JsonRun = std::function<json(const json& request, const RunContext& ctx)>;
+
+/// A kind whose run function takes the JSON request: prepare validates it
+/// against the schema and the cross-field check, then the run gets it.
+RunKind json_kind(std::string name, std::string schema, bool needs_rig, std::string summary, JsonRun fn,
+                  std::function<void(const json&)> check = {}) {
+  RunKind k{std::move(name), schema, needs_rig, std::move(summary), {}, check};
+  k.prepare = [schema, check, fn = std::move(fn)](const json& req) -> PreparedRun {
+    validate_schema(schema, req);
+    if (check) check(req);
+    return [fn, req](const RunContext& ctx) { return fn(req, ctx); };
+  };
+  return k;
+}
+
 RunKind design_kind(const std::string& name, const std::string& summary) {
-  return {name, "design_request", false, summary, [name](const json& req, const RunContext& ctx) {
-            ctx.check_abort();
-            ctx.report(0, 1);
-            json out = run_design_command(name, req);
-            ctx.report(1, 1);
-            return out;
-          }};
+  return json_kind(name, "design_request", false, summary, [name](const json& req, const RunContext& ctx) {
+    ctx.check_abort();
+    ctx.report(0, 1);
+    json out = run_design_command(name, req);
+    ctx.report(1, 1);
+    return out;
+  });
 }
 
 RunKind model_kind(const std::string& name, const std::string& summary) {
-  return {name, "model_request", false, summary, [name](const json& req, const RunContext& ctx) {
-            ctx.check_abort();
-            ctx.report(0, 1);
-            json out = run_model_command(name, req);
-            ctx.report(1, 1);
-            return out;
-          }};
+  return json_kind(name, "model_request", false, summary, [name](const json& req, const RunContext& ctx) {
+    ctx.check_abort();
+    ctx.report(0, 1);
+    json out = run_model_command(name, req);
+    ctx.report(1, 1);
+    return out;
+  });
 }
 
 std::vector<RunKind> make_kinds() {
@@ -42,25 +59,28 @@ std::vector<RunKind> make_kinds() {
   k.push_back(model_kind("campbell", "Campbell diagram and critical speeds"));
   k.push_back(model_kind("unbalance", "steady-state unbalance response, API 684"));
   k.push_back(model_kind("update", "model updating from impulse-test natural frequencies"));
-  k.push_back({"rig", "rig_request", true, "run the 10 kHz loop on the simulated rig for a while",
-               [](const json& req, const RunContext& ctx) {
-                 ctx.check_abort();
-                 ctx.report(0, 1);
-                 json out = run_rig(req, ctx.abort);
-                 ctx.check_abort();
-                 ctx.report(1, 1);
-                 return out;
-               }});
-  k.push_back({"frf", "frf_request", true, "FRF campaign by stepped sine (or multisine) in closed loop, G = Y U^+", run_frf,
-               check_frf_request});
-  k.push_back({"validation", "validation_request", false, "fit kx, ki, delay so the model FRF matches a measured one",
-               run_validation, check_validation_request});
-  k.push_back({"runup", "runup_request", true, "unbalance run-up with 1x tracking at three planes and Table 3", run_runup,
-               check_runup_request});
-  k.push_back({"step-test", "step_test_request", true, "20 N step disturbance at the plant input", run_step_test,
-               check_step_test_request});
-  k.push_back({"paper", "paper_request", true, "the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3",
-               run_paper, check_paper_request});
+  k.push_back(json_kind("rig", "rig_request", true, "run the 10 kHz loop on the simulated rig for a while",
+                        [](const json& req, const RunContext& ctx) {
+                          ctx.check_abort();
+                          ctx.report(0, 1);
+                          json out = run_rig(req, ctx.abort);
+                          ctx.check_abort();
+                          ctx.report(1, 1);
+                          return out;
+                        }));
+  k.push_back(json_kind("frf", "frf_request", true, "FRF campaign by stepped sine (or multisine) in closed loop, G = Y U^+",
+                        run_frf, check_frf_request));
+  k.push_back(json_kind("validation", "validation_request", false,
+                        "fit kx, ki, delay so the model FRF matches a measured one", run_validation,
+                        check_validation_request));
+  // The run-up is typed end to end: prepare decodes it into a RunupJob.
+  k.push_back({"runup", "runup_request", true, "unbalance run-up with 1x tracking at three planes and Table 3",
+               prepare_runup, check_runup_request});
+  k.push_back(json_kind("step-test", "step_test_request", true, "20 N step disturbance at the plant input", run_step_test,
+                        check_step_test_request));
+  k.push_back(json_kind("paper", "paper_request", true,
+                        "the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3", run_paper,
+                        check_paper_request));
   return k;
 }
 

@@ -60,16 +60,25 @@ struct RunContext {
   }
 };
 
+/// A request decoded and validated: what remains is to run it.
+using PreparedRun = std::function<nlohmann::json(const RunContext& ctx)>;
+
 struct RunKind {
   std::string name;         ///< "frf", "runup", "design-lqg", ...
   std::string schema;       ///< request schema name (schema/<schema>.schema.json)
   bool needs_rig = false;   ///< rig-time run: one at a time
   std::string summary;      ///< one line for listings and the OpenAPI document
-  std::function<nlohmann::json(const nlohmann::json& request, const RunContext& ctx)> run;
-  /// Checks across the request's fields that its schema cannot express
-  /// (app/codec/campaign_config.hpp), run once where the request enters,
-  /// before it is queued; throws ConfigError. May be empty.
+  /// Decodes and validates a request -- its schema, then the checks across
+  /// its fields that a schema cannot express -- and returns the run: the one
+  /// validation, where the request enters (the daemon before it queues the
+  /// run, answering 422 on ConfigError; the CLI before it runs).
+  std::function<PreparedRun(const nlohmann::json& request)> prepare;
+  /// The cross-field checks alone (app/codec/campaign_config.hpp); prepare
+  /// runs them. May be empty.
   std::function<void(const nlohmann::json& request)> check = {};
+
+  /// prepare(request)(ctx).
+  nlohmann::json run(const nlohmann::json& request, const RunContext& ctx) const { return prepare(request)(ctx); }
 };
 
 /// Every run kind, in a stable order.

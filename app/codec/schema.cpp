@@ -68,9 +68,22 @@ std::string pointer_of(const std::vector<std::string>& context) {
   return p;
 }
 
+std::mutex g_count_mutex;
+std::map<std::string, std::uint64_t, std::less<>> g_counts;
+
 }  // namespace
 
+std::uint64_t schema_validations(std::string_view name) {
+  std::lock_guard lock(g_count_mutex);
+  const auto it = g_counts.find(name);
+  return it == g_counts.end() ? 0 : it->second;
+}
+
 void validate_schema(const std::string& name, const nlohmann::json& doc, const std::string& prefix) {
+  {
+    std::lock_guard lock(g_count_mutex);
+    ++g_counts[name];
+  }
   const auto& schema = compiled(name);
   valijson::Validator validator;
   valijson::ValidationResults results;

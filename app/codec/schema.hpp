@@ -8,6 +8,7 @@
 // which key to remove.
 #pragma once
 
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -19,6 +20,10 @@ namespace amb::codec {
 /// prepended to the reported pointer (for documents nested in a request).
 void validate_schema(const std::string& name, const nlohmann::json& doc,
                      const std::string& pointer_prefix = "");
+
+/// How many documents this process has validated against schema `name`
+/// (tests count validations: a request that enters once is validated once).
+std::uint64_t schema_validations(std::string_view name);
 
 /// The raw text of an embedded schema; throws std::out_of_range if unknown.
 std::string_view schema_text(const std::string& name);

@@ -1,11 +1,47 @@
 #include "daemon/api/request_params.hpp"
 
+#include "daemon/api/router.hpp"
+#include "daemon/api/limits.hpp"
+
 #include <sstream>
 #include <stdexcept>
 
 namespace amb::daemon {
 
 using nlohmann::json;
+
+json parse_body(const Request& req) {
+  if (req.body.empty()) throw ApiError(400, "Empty body", "a JSON body is required");
+  try {
+    return parse_request_json(req.body);
+  } catch (const ConfigError& e) {
+    throw ApiError(400, "Malformed JSON", e.detail());
+  }
+}
+
+json get_model_or_404(Services& s, std::int64_t id) {
+  auto m = s.store.model(id);
+  if (!m) throw ApiError(404, "Not found", "no model " + std::to_string(id));
+  return *m;
+}
+
+json get_controller_or_404(Services& s, std::int64_t id) {
+  auto c = s.store.controller(id);
+  if (!c) throw ApiError(404, "Not found", "no controller " + std::to_string(id));
+  return *c;
+}
+
+json get_run_or_404(Services& s, std::int64_t id) {
+  auto r = s.store.run(id);
+  if (!r) throw ApiError(404, "Not found", "no run " + std::to_string(id));
+  return *r;
+}
+
+void refuse_if_rig_owned(Services& s) {
+  if (auto id = s.runs.rig_run())
+    throw ApiError(409, "Rig busy", "rig-time run " + std::to_string(*id) + " owns the rig", "", {{"run_id", *id}});
+}
+
 
 std::int64_t id_param(const std::map<std::string, std::string>& p, const char* name) {
   const std::string& v = p.at(name);

@@ -24,4 +24,14 @@ std::optional<std::int64_t> cursor_query(const Request& r);
 /// {items, next_cursor} with the cursor as an opaque string.
 nlohmann::json page_json(const Page& p);
 
+struct Services;
+/// The request's JSON body: 400 when empty or malformed.
+nlohmann::json parse_body(const Request& req);
+/// The stored model / controller / run, or 404.
+nlohmann::json get_model_or_404(Services& s, std::int64_t id);
+nlohmann::json get_controller_or_404(Services& s, std::int64_t id);
+nlohmann::json get_run_or_404(Services& s, std::int64_t id);
+/// 409 while a rig-time run owns the live rig.
+void refuse_if_rig_owned(Services& s);
+
 }  // namespace amb::daemon

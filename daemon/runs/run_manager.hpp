@@ -84,8 +84,10 @@ struct KindInfo {
   std::string name, schema, summary;
   bool needs_rig = false;
   bool daemon_kind = false;  ///< provided by ambd, not the codec registry
+  /// The daemon's own kinds: run with the run's id (the codec's kinds run what prepare returned).
   std::function<nlohmann::json(const nlohmann::json& params, const codec::RunContext& ctx, std::int64_t run_id)> run;
-  std::function<void(const nlohmann::json& params)> check = {};  ///< codec::RunKind::check
+  /// codec::RunKind::prepare: the one validation and decoding of the params.
+  std::function<codec::PreparedRun(const nlohmann::json& params)> prepare = {};
 };
 
 /// 429: the run queue is full; Retry-After is the manager's estimate of
@@ -149,6 +151,7 @@ class RunManager {
   struct Prepared {
     const KindInfo* kind = nullptr;
     nlohmann::json params;
+    codec::PreparedRun run;  ///< the decoded request (codec kinds)
     Store::NewRun row;
     bool owns_rig = false;
   };
@@ -156,6 +159,7 @@ class RunManager {
     std::int64_t id = 0;
     const KindInfo* kind = nullptr;
     nlohmann::json params;
+    codec::PreparedRun prepared;  ///< codec kinds: decoded and validated where the request entered
     bool owns_rig = false;
     bool in_queue = false;  // counted in queued_ (mutex_)
     std::shared_ptr<FaultWatch> fault_watch;  // rig-owning runs, while they run
@@ -169,7 +173,7 @@ class RunManager {
     std::chrono::steady_clock::time_point last_progress_write{};
   };
 
-  // run_request.cpp: one validation where a request enters.
+  // One validation where a request enters (run_manager.cpp).
   Prepared prepare(const nlohmann::json& body);
   const KindInfo& kind_or_422(const std::string& name) const;
   void inline_references(const nlohmann::json& body, Prepared& p, nlohmann::json& provenance);

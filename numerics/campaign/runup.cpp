@@ -3,15 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "numerics/campaign/frf_campaign.hpp"
 #include "rt/core/error.hpp"
-#include "numerics/ident/sine_fit.hpp"
 
 namespace amb::campaign {
 
 namespace {
-constexpr double kRpm = 2 * kPi / 60;
 
 double interpolate(const std::vector<RunupRow>& rows, int plane, double rpm) {
   if (rows.empty()) return 0.0;
@@ -25,7 +24,40 @@ double interpolate(const std::vector<RunupRow>& rows, int plane, double rpm) {
     }
   return rows.back().planes[static_cast<size_t>(plane)].amp_m;
 }
+
+/// The API 684 evaluation (numerics/model/analysis.hpp) of the curve's
+/// prominent local maxima: each prominent index matched to the nearest
+/// find_peaks peak within 5 % of its speed.
+std::vector<model::ResponsePeak> prominent_api684_peaks(const std::vector<double>& speeds,
+                                                        const std::vector<double>& y, const RunupConfig& c) {
+  std::vector<model::ResponsePeak> peaks;
+  if (speeds.size() < 3) return peaks;
+  const auto all = model::find_peaks(speeds, y, c.op_min_rpm, c.op_max_rpm, 0.0);
+  for (size_t i : prominent_peaks(y, c.min_prominence)) {
+    const model::ResponsePeak* best = nullptr;
+    for (const auto& pk : all)
+      if (!best || std::abs(pk.speed_rpm - speeds[i]) < std::abs(best->speed_rpm - speeds[i])) best = &pk;
+    if (best && std::abs(best->speed_rpm - speeds[i]) < 0.05 * speeds[i]) peaks.push_back(*best);
+  }
+  return peaks;
+}
+
+std::atomic<std::uint64_t> g_plans_made{0};
 }  // namespace
+
+RunupPlan plan_runup(const RunupConfig& c) {
+  validate(c);
+  g_plans_made.fetch_add(1, std::memory_order_relaxed);
+  RunupPlan plan{c, {}};
+  if (c.speed_steps_rpm.empty()) {
+    plan.legs.push_back({c.max_rpm, c.dwell_s});
+  } else {
+    for (double step : c.speed_steps_rpm) plan.legs.push_back({step, c.step_dwell_s});
+  }
+  return plan;
+}
+
+std::uint64_t runup_plans_made() noexcept { return g_plans_made.load(std::memory_order_relaxed); }
 
 void validate(const RunupConfig& c) {
   if (!(c.max_rpm > 0) || !std::isfinite(c.max_rpm)) throw ConfigError("/max_rpm", "must be > 0");
@@ -85,16 +117,7 @@ std::vector<Table3Row> table3(const std::vector<RunupRow>& rows, const RunupConf
     speeds.push_back(r.speed_rpm);
     sum.push_back(r.planes[0].amp_m + r.planes[1].amp_m + r.planes[2].amp_m);
   }
-  std::vector<model::ResponsePeak> peaks;
-  if (speeds.size() >= 3) {
-    const auto all = model::find_peaks(speeds, sum, c.op_min_rpm, c.op_max_rpm, 0.0);
-    for (size_t i : prominent_peaks(sum, c.min_prominence)) {
-      const model::ResponsePeak* best = nullptr;
-      for (const auto& pk : all)
-        if (!best || std::abs(pk.speed_rpm - speeds[i]) < std::abs(best->speed_rpm - speeds[i])) best = &pk;
-      if (best && std::abs(best->speed_rpm - speeds[i]) < 0.05 * speeds[i]) peaks.push_back(*best);
-    }
-  }
+  const std::vector<model::ResponsePeak> peaks = prominent_api684_peaks(speeds, sum, c);
   if (peaks_out) *peaks_out = peaks;
   std::vector<double> at_speeds;
   if (resonance_rpm) at_speeds = *resonance_rpm;
@@ -113,195 +136,199 @@ std::vector<Table3Row> table3(const std::vector<RunupRow>& rows, const RunupConf
           best = r.planes[static_cast<size_t>(p)].amp_m;
           at = r.speed_rpm;
         }
-      if (k == 0) {
-        row.first_m = best;
-        row.first_rpm = at;
-      } else {
-        row.second_m = best;
-        row.second_rpm = at;
-      }
+      (k == 0 ? row.first_m : row.second_m) = best;
+      (k == 0 ? row.first_rpm : row.second_rpm) = at;
     }
     t.push_back(row);
   }
   return t;
 }
 
-RunupResult run_runup(const SimRig& rig_in, const RunupConfig& c, const std::function<void(const RunupRow&)>& on_row,
-                      const std::atomic<bool>* abort) {
-  validate(c);
-  SimRig rig = rig_in;
-  rig.backend.speed.source = plant::SpeedProfileConfig::Source::kCommand;
-  rig.backend.speed.max_accel_rad_s2 = c.accel_rpm_s * kRpm;
-  if (rig.backend.plant.max_speed_rpm < c.max_rpm) rig.backend.plant.max_speed_rpm = c.max_rpm + 2 * rig.backend.plant.speed_resolution_rpm;
-  RigSession s(rig);
-  return run_runup_on(s, c, on_row, abort);
+// --- the tracker -------------------------------------------------------------
+
+RunupTracker::RunupTracker(const RunupConfig& c, double ts_s) : c_(c), ts_(ts_s) {}
+
+void RunupTracker::open_block(double speed_rad_s) {
+  const double revs = std::max(1.0, std::round(c_.block_s * speed_rad_s / (2 * kPi)));
+  block_end_theta_ = theta_ + 2 * kPi * revs;
+  fit_ = ident::SineFit<6>();
+  t_sum_ = w_sum_ = 0;
+  n_block_ = 0;
+  radius_ = {};
+  for (auto& v : block_orbit_.x_m) v.clear();
+  for (auto& v : block_orbit_.y_m) v.clear();
+  in_block_ = true;
 }
 
-RunupResult run_runup_on(RigDriver& s, const RunupConfig& c, const std::function<void(const RunupRow&)>& on_row,
-                         const std::atomic<bool>* abort) {
-  validate(c);
-  const double ts = s.ts_s();
-  const std::int64_t first_tick = s.tick();
-  RunupResult out;
+void RunupTracker::close_block() {
+  const auto r = fit_.solve();
+  RunupRow row;
+  row.index = static_cast<int>(out_.rows.size());
+  row.t_s = t_sum_ / static_cast<double>(n_block_);
+  row.speed_rpm = rad_s_to_rpm(w_sum_ / static_cast<double>(n_block_));
+  for (size_t p = 0; p < 3; ++p) {
+    const cdouble X = r.phasor[2 * p], Y = r.phasor[2 * p + 1];
+    const cdouble j(0, 1);
+    auto& pr = row.planes[p];
+    pr.x_m = X;
+    pr.y_m = Y;
+    pr.amp_m = 0.5 * (std::abs(X + j * Y) + std::abs(X - j * Y));
+    pr.phase_rad = std::arg(X);
+    pr.radius_m = radius_[p];
+  }
+  out_.rows.push_back(row);
+  block_orbit_.speed_rpm = row.speed_rpm;
+  const double sum = row.planes[0].amp_m + row.planes[1].amp_m + row.planes[2].amp_m;
+  if (!have_low_ && row.speed_rpm >= c_.low_speed_rpm) {
+    low_orbit_ = block_orbit_;
+    low_orbit_.label = "low_speed";
+    have_low_ = true;
+  }
+  if (sum > max_sum_) {
+    max_sum_ = sum;
+    max_orbit_ = block_orbit_;
+    max_orbit_.label = "max_response";
+  }
+  in_block_ = false;
+}
 
-  // Tracking state.
-  double theta = 0, prev_speed = 0;
-  bool first_frame = true;
-  bool in_block = false;
-  double block_end_theta = 0, t_sum = 0, w_sum = 0;
-  long n_block = 0;
-  ident::SineFit<6> fit;
-  std::array<double, 3> radius{};
-  OrbitSnapshot block_orbit, low_orbit, max_orbit;
-  double max_sum = -1;
-  bool have_low = false;
-  auto close_block = [&] {
-    const auto r = fit.solve();
-    RunupRow row;
-    row.index = static_cast<int>(out.rows.size());
-    row.t_s = t_sum / static_cast<double>(n_block);
-    row.speed_rpm = w_sum / static_cast<double>(n_block) / kRpm;
-    for (int p = 0; p < 3; ++p) {
-      const cdouble X = r.phasor[static_cast<size_t>(2 * p)], Y = r.phasor[static_cast<size_t>(2 * p + 1)];
-      const cdouble j(0, 1);
-      auto& pr = row.planes[static_cast<size_t>(p)];
-      pr.x_m = X;
-      pr.y_m = Y;
-      pr.amp_m = 0.5 * (std::abs(X + j * Y) + std::abs(X - j * Y));
-      pr.phase_rad = std::arg(X);
-      pr.radius_m = radius[static_cast<size_t>(p)];
-    }
-    out.rows.push_back(row);
-    block_orbit.speed_rpm = row.speed_rpm;
-    const double sum = row.planes[0].amp_m + row.planes[1].amp_m + row.planes[2].amp_m;
-    if (!have_low && row.speed_rpm >= c.low_speed_rpm) {
-      low_orbit = block_orbit;
-      low_orbit.label = "low_speed";
-      have_low = true;
-    }
-    if (sum > max_sum) {
-      max_sum = sum;
-      max_orbit = block_orbit;
-      max_orbit.label = "max_response";
-    }
-    if (on_row) on_row(out.rows.back());
-  };
-  std::uint64_t prev_tick = 0;
-  auto sink = [&](const loop::TelemetryFrame& f) {
-    // Trapezoid over the ticks since the previous frame (more than one when a
-    // live loop skipped ticks after an overrun).
-    if (!first_frame) theta += 0.5 * (prev_speed + f.speed_rad_s) * ts * static_cast<double>(f.tick - prev_tick);
-    first_frame = false;
-    prev_speed = f.speed_rad_s;
-    prev_tick = f.tick;
-    out.reached_rpm = std::max(out.reached_rpm, f.speed_rad_s / kRpm);
-    for (int p = 0; p < 3; ++p)
-      out.max_radius_m[static_cast<size_t>(p)] = std::max(out.max_radius_m[static_cast<size_t>(p)],
-          std::hypot(f.monitored_m[static_cast<size_t>(2 * p)], f.monitored_m[static_cast<size_t>(2 * p + 1)]));
-    if (!in_block) {
-      if (f.speed_rad_s / kRpm < c.min_speed_rpm) return;
-      const double revs = std::max(1.0, std::round(c.block_s * f.speed_rad_s / (2 * kPi)));
-      block_end_theta = theta + 2 * kPi * revs;
-      fit = ident::SineFit<6>();
-      t_sum = w_sum = 0;
-      n_block = 0;
-      radius = {};
-      for (auto& v : block_orbit.x_m) v.clear();
-      for (auto& v : block_orbit.y_m) v.clear();
-      in_block = true;
-    }
-    std::array<double, 6> x{};
-    for (size_t i = 0; i < 6; ++i) x[i] = f.monitored_m[i];
-    fit.add_phase(theta, x);
-    for (size_t p = 0; p < 3; ++p) {
-      block_orbit.x_m[p].push_back(x[2 * p]);
-      block_orbit.y_m[p].push_back(x[2 * p + 1]);
-    }
-    for (int p = 0; p < 3; ++p)
-      radius[static_cast<size_t>(p)] = std::max(radius[static_cast<size_t>(p)], std::hypot(x[static_cast<size_t>(2 * p)], x[static_cast<size_t>(2 * p + 1)]));
-    t_sum += f.t_s;
-    w_sum += f.speed_rad_s;
-    ++n_block;
-    if (theta >= block_end_theta) {
-      close_block();
-      in_block = false;
-    }
-  };
-  auto check_abort = [&] {
-    if (abort != nullptr && abort->load()) throw CampaignAborted();
-  };
-  const auto chunk = static_cast<std::int64_t>(std::llround(0.05 / ts));
-  // Settle at rest, then command the top speed and follow the ramp.
-  for (std::int64_t left = static_cast<std::int64_t>(std::llround(c.settle_s / ts)); left > 0; left -= chunk) {
-    check_abort();
-    s.run(std::min(left, chunk), sink);
+bool RunupTracker::add(const loop::TelemetryFrame& f) {
+  // Trapezoid over the ticks since the previous frame (more than one when a
+  // live loop skipped ticks after an overrun).
+  if (!first_frame_) theta_ += 0.5 * (prev_speed_ + f.speed_rad_s) * ts_ * static_cast<double>(f.tick - prev_tick_);
+  first_frame_ = false;
+  prev_speed_ = f.speed_rad_s;
+  prev_tick_ = f.tick;
+  out_.reached_rpm = std::max(out_.reached_rpm, rad_s_to_rpm(f.speed_rad_s));
+  for (size_t p = 0; p < 3; ++p)
+    out_.max_radius_m[p] = std::max(out_.max_radius_m[p], std::hypot(f.monitored_m[2 * p], f.monitored_m[2 * p + 1]));
+  if (!in_block_) {
+    if (rad_s_to_rpm(f.speed_rad_s) < c_.min_speed_rpm) return false;
+    open_block(f.speed_rad_s);
   }
-  loop::LoopCommand cmd = s.last_command();
-  double set_rpm = cmd.speed_command_rad_s / kRpm;
-  // Go to `target` at accel_rpm_s and hold it `hold` seconds. A drive that
-  // ramps by itself gets the target at once; otherwise the set-point is
-  // ramped every chunk (50 ms steps of accel x 50 ms).
-  auto go_to = [&](double target, double hold) {
-    const double ramp = std::abs(target - set_rpm) / c.accel_rpm_s;
-    if (s.drive_ramps()) {
-      cmd.speed_command_rad_s = target * kRpm;
-      s.command(cmd);
-      for (std::int64_t left = static_cast<std::int64_t>(std::ceil((ramp + hold) / ts)); left > 0; left -= chunk) {
-        check_abort();
-        s.run(std::min(left, chunk), sink);
-      }
-    } else {
-      const double from = set_rpm;
-      const auto ramp_ticks = static_cast<std::int64_t>(std::ceil(ramp / ts));
-      for (std::int64_t done = 0; done < ramp_ticks; done += chunk) {
-        check_abort();
-        const double frac = std::min(1.0, static_cast<double>(done + chunk) / static_cast<double>(ramp_ticks));
-        cmd.speed_command_rad_s = (from + (target - from) * frac) * kRpm;
-        s.command(cmd);
-        s.run(std::min(chunk, ramp_ticks - done), sink);
-      }
-      cmd.speed_command_rad_s = target * kRpm;
-      s.command(cmd);
-      for (std::int64_t left = static_cast<std::int64_t>(std::ceil(hold / ts)); left > 0; left -= chunk) {
-        check_abort();
-        s.run(std::min(left, chunk), sink);
-      }
-    }
-    set_rpm = target;
-  };
-  if (c.speed_steps_rpm.empty()) {
-    go_to(c.max_rpm, c.dwell_s);
-  } else {
-    for (double step : c.speed_steps_rpm) go_to(step, c.step_dwell_s);
+  std::array<double, 6> x{};
+  for (size_t i = 0; i < 6; ++i) x[i] = f.monitored_m[i];
+  fit_.add_phase(theta_, x);
+  for (size_t p = 0; p < 3; ++p) {
+    block_orbit_.x_m[p].push_back(x[2 * p]);
+    block_orbit_.y_m[p].push_back(x[2 * p + 1]);
+    radius_[p] = std::max(radius_[p], std::hypot(x[2 * p], x[2 * p + 1]));
   }
-  if (!out.rows.empty()) {
-    OrbitSnapshot top = block_orbit;
+  t_sum_ += f.t_s;
+  w_sum_ += f.speed_rad_s;
+  ++n_block_;
+  if (theta_ < block_end_theta_) return false;
+  close_block();
+  return true;
+}
+
+RunupResult RunupTracker::finish(std::int64_t ticks) && {
+  if (!out_.rows.empty()) {
+    OrbitSnapshot top = block_orbit_;
     top.label = "top_speed";
-    if (have_low) out.orbits.push_back(low_orbit);
-    out.orbits.push_back(max_orbit);
-    out.orbits.push_back(top);
+    if (have_low_) out_.orbits.push_back(low_orbit_);
+    out_.orbits.push_back(max_orbit_);
+    out_.orbits.push_back(top);
   }
-  out.ticks = s.tick() - first_tick;
-  out.rig_time_s = static_cast<double>(out.ticks) * ts;
-  out.table3 = table3(out.rows, c, &out.peaks);
-  for (int p = 0; p < 3; ++p) {
+  out_.ticks = ticks;
+  out_.rig_time_s = static_cast<double>(ticks) * ts_;
+  out_.table3 = table3(out_.rows, c_, &out_.peaks);
+  for (size_t p = 0; p < 3; ++p) {
     std::vector<double> sp, a;
-    for (const auto& r : out.rows) {
+    for (const auto& r : out_.rows) {
       sp.push_back(r.speed_rpm);
-      a.push_back(r.planes[static_cast<size_t>(p)].amp_m);
+      a.push_back(r.planes[p].amp_m);
     }
-    if (sp.size() < 3) continue;
-    // API 684 evaluation (numerics/model/analysis.hpp) of every local maximum, kept
-    // where the maximum is prominent.
-    const auto all = model::find_peaks(sp, a, c.op_min_rpm, c.op_max_rpm, 0.0);
-    for (size_t i : prominent_peaks(a, c.min_prominence)) {
-      const model::ResponsePeak* best = nullptr;
-      for (const auto& pk : all)
-        if (!best || std::abs(pk.speed_rpm - sp[i]) < std::abs(best->speed_rpm - sp[i])) best = &pk;
-      if (best && std::abs(best->speed_rpm - sp[i]) < 0.05 * sp[i]) out.plane_peaks[static_cast<size_t>(p)].push_back(*best);
+    out_.plane_peaks[p] = prominent_api684_peaks(sp, a, c_);
+  }
+  return std::move(out_);
+}
+
+// --- the schedule --------------------------------------------------------------
+
+namespace {
+
+/// Drives a rig through a plan's schedule in 50 ms chunks, every frame to
+/// `sink`, the abort flag polled every chunk.
+class ScheduleDriver {
+ public:
+  ScheduleDriver(RigDriver& s, const RunupConfig& c, const std::function<void(const loop::TelemetryFrame&)>& sink,
+                 const std::atomic<bool>* abort)
+      : s_(s), c_(c), sink_(sink), abort_(abort), chunk_(static_cast<std::int64_t>(std::llround(0.05 / s.ts_s()))) {}
+
+  /// Settles at rest, then follows each leg.
+  void run(const std::vector<SpeedLeg>& legs) {
+    run_ticks(static_cast<std::int64_t>(std::llround(c_.settle_s / s_.ts_s())));
+    cmd_ = s_.last_command();
+    set_rpm_ = rad_s_to_rpm(cmd_.speed_command_rad_s);
+    for (const auto& leg : legs) go_to(leg.target_rpm, leg.hold_s);
+  }
+
+ private:
+  void run_ticks(std::int64_t n) {
+    for (std::int64_t left = n; left > 0; left -= chunk_) {
+      if (abort_ != nullptr && abort_->load()) throw CampaignAborted();
+      s_.run(std::min(left, chunk_), sink_);
     }
   }
-  return out;
+  void set_speed(double rpm) {
+    cmd_.speed_command_rad_s = rpm_to_rad_s(rpm);
+    s_.command(cmd_);
+  }
+  // To `target` at accel_rpm_s, then `hold` s there. A drive that ramps by
+  // itself gets the target at once; otherwise the set-point is ramped every
+  // chunk (50 ms steps of accel x 50 ms).
+  void go_to(double target, double hold) {
+    const double ramp = std::abs(target - set_rpm_) / c_.accel_rpm_s;
+    if (s_.drive_ramps()) {
+      set_speed(target);
+      run_ticks(static_cast<std::int64_t>(std::ceil((ramp + hold) / s_.ts_s())));
+    } else {
+      const double from = set_rpm_;
+      const auto ramp_ticks = static_cast<std::int64_t>(std::ceil(ramp / s_.ts_s()));
+      for (std::int64_t done = 0; done < ramp_ticks; done += chunk_) {
+        if (abort_ != nullptr && abort_->load()) throw CampaignAborted();
+        const double frac = std::min(1.0, static_cast<double>(done + chunk_) / static_cast<double>(ramp_ticks));
+        set_speed(from + (target - from) * frac);
+        s_.run(std::min(chunk_, ramp_ticks - done), sink_);
+      }
+      set_speed(target);
+      run_ticks(static_cast<std::int64_t>(std::ceil(hold / s_.ts_s())));
+    }
+    set_rpm_ = target;
+  }
+
+  RigDriver& s_;
+  const RunupConfig& c_;
+  const std::function<void(const loop::TelemetryFrame&)>& sink_;
+  const std::atomic<bool>* abort_;
+  std::int64_t chunk_;
+  loop::LoopCommand cmd_{};
+  double set_rpm_ = 0;
+};
+
+}  // namespace
+
+RunupResult run_runup(const SimRig& rig_in, const RunupPlan& plan, const std::function<void(const RunupRow&)>& on_row,
+                      const std::atomic<bool>* abort) {
+  const RunupConfig& c = plan.config;
+  SimRig rig = rig_in;
+  rig.backend.speed.source = plant::SpeedProfileConfig::Source::kCommand;
+  rig.backend.speed.max_accel_rad_s2 = rpm_to_rad_s(c.accel_rpm_s);
+  if (rig.backend.plant.max_speed_rpm < c.max_rpm) rig.backend.plant.max_speed_rpm = c.max_rpm + 2 * rig.backend.plant.speed_resolution_rpm;
+  RigSession s(rig);
+  return run_runup_on(s, plan, on_row, abort);
+}
+
+RunupResult run_runup_on(RigDriver& s, const RunupPlan& plan, const std::function<void(const RunupRow&)>& on_row,
+                         const std::atomic<bool>* abort) {
+  const std::int64_t first_tick = s.tick();
+  RunupTracker tracker(plan.config, s.ts_s());
+  const std::function<void(const loop::TelemetryFrame&)> sink = [&](const loop::TelemetryFrame& f) {
+    if (tracker.add(f) && on_row) on_row(tracker.last_row());
+  };
+  ScheduleDriver(s, plan.config, sink, abort).run(plan.legs);
+  return std::move(tracker).finish(s.tick() - first_tick);
 }
 
 }  // namespace amb::campaign

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "numerics/campaign/rig_session.hpp"
+#include "numerics/ident/sine_fit.hpp"
 #include "numerics/model/analysis.hpp"
 
 namespace amb::campaign {
@@ -104,19 +105,82 @@ struct RunupResult {
   double rig_time_s = 0.0;
 };
 
+/// One leg of the speed schedule: to target_rpm at the drive's
+/// acceleration, then held hold_s there.
+struct SpeedLeg {
+  double target_rpm = 0.0;
+  double hold_s = 0.0;
+};
+
+/// A run-up, checked: the configuration and the schedule it implies (settle
+/// at rest, then the legs). Made by plan_runup only -- the one validation of
+/// a run-up: the run functions that take a plan do not check it again.
+struct RunupPlan {
+  RunupConfig config;
+  std::vector<SpeedLeg> legs;  ///< one ramp to max_rpm, or one leg per speed step
+};
+
+/// validate(c), then the schedule. Throws ConfigError.
+RunupPlan plan_runup(const RunupConfig& c);
+/// How many run-ups this process has validated (plan_runup calls): a request
+/// that enters once is validated once, and tests count it.
+std::uint64_t runup_plans_made() noexcept;
+
+/// The synchronous 1x tracker (see the header): every telemetry frame in
+/// tick order goes to add(); a frame that completes a block of whole
+/// revolutions closes a row. finish() adds the orbits, the resonances, the
+/// API 684 peaks and Table 3. No rig, no clock: the same tracker reads a
+/// simulated run-up, a live one, or stored frames.
+class RunupTracker {
+ public:
+  RunupTracker(const RunupConfig& c, double ts_s);
+  /// True when this frame closed a row (then last_row() is it).
+  bool add(const loop::TelemetryFrame& f);
+  [[nodiscard]] const RunupRow& last_row() const { return out_.rows.back(); }
+  [[nodiscard]] RunupResult finish(std::int64_t ticks) &&;
+
+ private:
+  void open_block(double speed_rad_s);
+  void close_block();
+  RunupConfig c_;
+  double ts_;
+  RunupResult out_;
+  double theta_ = 0, prev_speed_ = 0;
+  std::uint64_t prev_tick_ = 0;
+  bool first_frame_ = true, in_block_ = false, have_low_ = false;
+  double block_end_theta_ = 0, t_sum_ = 0, w_sum_ = 0, max_sum_ = -1;
+  long n_block_ = 0;
+  ident::SineFit<6> fit_;
+  std::array<double, 3> radius_{};
+  OrbitSnapshot block_orbit_, low_orbit_, max_orbit_;
+};
+
 /// rig.backend must carry the unbalance; its speed source is set here
 /// (the drive follows the loop's speed command at accel_rpm_s). on_row runs
 /// on the calling thread for every block; abort is polled every block and
 /// throws CampaignAborted. A rig fault throws RigFault.
-RunupResult run_runup(const SimRig& rig, const RunupConfig& config,
+RunupResult run_runup(const SimRig& rig, const RunupPlan& plan,
                       const std::function<void(const RunupRow&)>& on_row = {},
                       const std::atomic<bool>* abort = nullptr);
 
 /// The same run-up on a rig driver (the live rig in real time): it spins
-/// from the current speed set-point; the unbalance is the rig's own.
-RunupResult run_runup_on(RigDriver& rig, const RunupConfig& config,
+/// from the current speed set-point; the unbalance is the rig's own. The
+/// schedule drives the speed command; the tracker reads every frame.
+RunupResult run_runup_on(RigDriver& rig, const RunupPlan& plan,
                          const std::function<void(const RunupRow&)>& on_row = {},
                          const std::atomic<bool>* abort = nullptr);
+
+/// plan_runup(config), then the run-up (library callers and tests).
+inline RunupResult run_runup(const SimRig& rig, const RunupConfig& config,
+                             const std::function<void(const RunupRow&)>& on_row = {},
+                             const std::atomic<bool>* abort = nullptr) {
+  return run_runup(rig, plan_runup(config), on_row, abort);
+}
+inline RunupResult run_runup_on(RigDriver& rig, const RunupConfig& config,
+                                const std::function<void(const RunupRow&)>& on_row = {},
+                                const std::atomic<bool>* abort = nullptr) {
+  return run_runup_on(rig, plan_runup(config), on_row, abort);
+}
 
 /// Table 3 from rows (also used to recompute it from stored rows).
 /// With `resonance_rpm` (e.g. the baseline run's resonances) the values are

@@ -355,6 +355,16 @@ void add_monitor_planes(const RotorDescription& r, FemModel& m) {
 
 }  // namespace
 
+std::vector<int> disk_nodes(const RotorDescription& r) {
+  validate(r);
+  FemModel m;
+  m.node_z_m = mesh_nodes(r);
+  std::vector<int> nodes;
+  for (size_t i = 0; i < r.disks.size(); ++i)
+    nodes.push_back(m.node_at(r.disks[i].position_m, "/disks/" + std::to_string(i) + "/position_m"));
+  return nodes;
+}
+
 FemModel assemble(const RotorDescription& r) {
   validate(r);
   FemModel m;

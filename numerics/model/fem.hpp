@@ -109,6 +109,11 @@ struct FemModel {
   [[nodiscard]] Mat displacement_output(const std::vector<int>& nodes) const;
 };
 
+/// The mesh node of each disk (where its unbalance acts), from the mesh
+/// alone: no matrices are assembled. Validates the description first and
+/// throws ConfigError as assemble() does.
+std::vector<int> disk_nodes(const RotorDescription& r);
+
 /// Mesh and assemble. Validates the description first (ConfigError).
 FemModel assemble(const RotorDescription& rotor);
 

@@ -10,7 +10,10 @@
 #include <filesystem>
 #include <string>
 
+#include "app/codec/runs.hpp"
+#include "app/codec/schema.hpp"
 #include "daemon_fixture.hpp"
+#include "numerics/campaign/runup.hpp"
 
 namespace amb::daemon {
 namespace {
@@ -73,6 +76,33 @@ TEST(RunManager, CrossFieldChecksRefuseAtEntryWithAPointerAndQueueNothing) {
   const json detail = json::parse(post(d, "/api/v1/runs", cases[0].first).body);
   EXPECT_NE(detail.at("detail").get<std::string>().find("900"), std::string::npos) << detail.dump();
   EXPECT_TRUE(d.call_json("GET", "/api/v1/runs").at("items").empty());
+}
+
+// Issue 13: a run-up request is validated once, where it enters. The schema
+// validations of runup_request and the configuration checks (plan_runup, the
+// one place a RunupConfig is validated) are counted across the whole run:
+// POST, queue, worker, the campaign on the simulated rig, the stored result.
+// The CLI's path (the registry's prepare, then run) counts the same.
+TEST(RunManager, ARunupRequestIsValidatedOnceFromPostToResult) {
+  DaemonFixture d;
+  const std::string body =
+      R"({"kind":"runup","params":{"max_rpm":1500,"accel_rpm_s":3000,"settle_s":0.05,"dwell_s":0.05,)"
+      R"("low_speed_rpm":900}})";
+  const auto schema0 = codec::schema_validations("runup_request");
+  const auto plans0 = campaign::runup_plans_made();
+  const std::int64_t id = started(d, body);
+  wait_state(d, id, "completed", 120);
+  const json result = d.call_json("GET", run_path(id, "/result"));
+  EXPECT_GT(result.at("speeds_rpm").size(), 3u) << "the run-up ran";
+  EXPECT_EQ(codec::schema_validations("runup_request") - schema0, 1u);
+  EXPECT_EQ(campaign::runup_plans_made() - plans0, 1u);
+
+  const auto schema1 = codec::schema_validations("runup_request");
+  const auto plans1 = campaign::runup_plans_made();
+  const json cli = codec::find_run_kind("runup")->run(json::parse(body).at("params"), codec::RunContext{});
+  EXPECT_EQ(cli.at("speeds_rpm"), result.at("speeds_rpm")) << "the CLI's path computes the same run-up";
+  EXPECT_EQ(codec::schema_validations("runup_request") - schema1, 1u);
+  EXPECT_EQ(campaign::runup_plans_made() - plans1, 1u);
 }
 
 TEST(RunManager, TheQueueIsBoundedAndAFullOneAnswers429WithRetryAfter) {

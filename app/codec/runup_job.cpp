@@ -1,0 +1,139 @@
+#include "app/codec/runup_job.hpp"
+
+#include <chrono>
+#include <memory>
+#include <utility>
+
+#include "app/codec/campaign_commands.hpp"
+#include "app/codec/campaign_config.hpp"
+#include "app/codec/model_json.hpp"
+#include "app/codec/schema.hpp"
+#include "numerics/model/fem.hpp"
+#include "rt/core/error.hpp"
+#include "rt/core/units.hpp"
+
+namespace amb::codec {
+
+using nlohmann::json;
+
+RunupJob runup_job_from_json(const json& req, std::optional<campaign::SimRig> rig) {
+  validate_schema("runup_request", req);
+  RunupJob job;
+  job.plan = checked_runup_plan(req);
+  job.live = req.value("live", false);
+  if (req.contains("table3_at_rpm")) job.table3_at_rpm = req.at("table3_at_rpm").get<std::vector<double>>();
+  if (job.live) {
+    if (req.contains("controller"))
+      throw ConfigError("/controller", "a live campaign uses the rig's active controller: activate it first");
+    if (req.contains("unbalance_kg_m")) throw ConfigError("/unbalance_kg_m", "the live rig has its own unbalance");
+    return job;
+  }
+  job.unbalance_kg_m = req.value("unbalance_kg_m", job.unbalance_kg_m);
+  job.unbalance_phase_deg = req.value("unbalance_phase_deg", 0.0);
+  const auto rotor = campaign_rotor(req);
+  job.rig = rig ? std::move(*rig) : simulated_rig(rotor, req.value("rig", json::object()), request_controller(req));
+  if (job.unbalance_kg_m > 0) {
+    // The disk's mesh node from the mesh alone: no FEM assembly to place a mass.
+    const auto disks = model::disk_nodes(rotor);
+    if (disks.empty()) throw ConfigError("/unbalance_kg_m", "the rotor has no disk to put it on");
+    job.rig->backend.plant.unbalance.push_back({disks.front(), job.unbalance_kg_m, job.unbalance_phase_deg * kPi / 180});
+  }
+  return job;
+}
+
+json run_runup_job(const RunupJob& job, const RunContext& ctx, const std::vector<double>* baseline_rpm) {
+  const campaign::RunupConfig& c = job.plan.config;
+  if (job.live && ctx.rig == nullptr) throw ConfigError("/live", "only ambd has a live rig; the CLI simulates its own");
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto on_row = [&](const campaign::RunupRow& row) {
+    ctx.emit(runup_row_json(row));
+    ctx.report(row.speed_rpm, c.max_rpm);
+  };
+  campaign::RunupResult r;
+  try {
+    r = job.live ? campaign::run_runup_on(*ctx.rig, job.plan, on_row, ctx.abort)
+                 : campaign::run_runup(*job.rig, job.plan, on_row, ctx.abort);
+  } catch (const campaign::CampaignAborted&) {
+    throw RunAborted();
+  }
+  if (!job.live) ctx.report(c.max_rpm, c.max_rpm);
+  if (!baseline_rpm && !job.table3_at_rpm.empty()) baseline_rpm = &job.table3_at_rpm;
+  if (baseline_rpm) r.table3 = campaign::table3(r.rows, c, nullptr, baseline_rpm);
+  json out = runup_result_json(r);
+  if (baseline_rpm && !job.live) out["table3"]["at_baseline_resonances_rpm"] = *baseline_rpm;
+  if (!job.live) out["unbalance_kg_m"] = job.unbalance_kg_m;
+  out["accel_rpm_s"] = c.accel_rpm_s;
+  out["max_rpm"] = c.max_rpm;
+  out["low_speed_rpm"] = c.low_speed_rpm;
+  out["elapsed_s"] = seconds_since(t0);
+  out["rig"] = job.live ? json("live") : rig_truth_json(*job.rig);
+  return out;
+}
+
+PreparedRun prepare_runup(const json& req) {
+  auto job = std::make_shared<const RunupJob>(runup_job_from_json(req));
+  return [job](const RunContext& ctx) { return run_runup_job(*job, ctx); };
+}
+
+json run_runup(const json& req, const RunContext& ctx) { return prepare_runup(req)(ctx); }
+
+json runup_result_json(const campaign::RunupResult& r) {
+  json speeds = json::array();
+  json planes = json::object();
+  for (int p = 0; p < 3; ++p) {
+    json amp = json::array(), ph = json::array(), rad = json::array();
+    for (const auto& row : r.rows) {
+      amp.push_back(row.planes[static_cast<size_t>(p)].amp_m * 1e6);
+      ph.push_back(row.planes[static_cast<size_t>(p)].phase_rad * 180 / kPi);
+      rad.push_back(row.planes[static_cast<size_t>(p)].radius_m * 1e6);
+    }
+    planes[campaign::kPlaneNames[static_cast<size_t>(p)]] = {{"amp_um", amp}, {"phase_deg", ph}, {"radius_um", rad}};
+  }
+  for (const auto& row : r.rows) speeds.push_back(row.speed_rpm);
+  json peaks = json::array();
+  for (int p = 0; p < 3; ++p)
+    for (const auto& pk : r.plane_peaks[static_cast<size_t>(p)]) {
+      json j = to_json(pk);
+      j["plane"] = campaign::kPlaneNames[static_cast<size_t>(p)];
+      j["amp_um"] = pk.amplitude_m * 1e6;
+      peaks.push_back(j);
+    }
+  json rows = json::array();
+  for (const auto& t : r.table3) {
+    auto opt = [](const std::optional<double>& v, double s) { return v ? json(*v * s) : json(nullptr); };
+    rows.push_back({{"plane", t.plane}, {"low_um", t.low_m * 1e6}, {"first_um", opt(t.first_m, 1e6)},
+                    {"first_rpm", opt(t.first_rpm, 1)}, {"second_um", opt(t.second_m, 1e6)},
+                    {"second_rpm", opt(t.second_rpm, 1)}});
+  }
+  json resonances = json::array();
+  for (const auto& pk : r.peaks) resonances.push_back(pk.speed_rpm);
+  json orbits = json::array();
+  for (const auto& o : r.orbits) {
+    json op = json::object();
+    for (int p = 0; p < 3; ++p) {
+      json x = json::array(), y = json::array();
+      for (double v : o.x_m[static_cast<size_t>(p)]) x.push_back(v * 1e6);
+      for (double v : o.y_m[static_cast<size_t>(p)]) y.push_back(v * 1e6);
+      op[campaign::kPlaneNames[static_cast<size_t>(p)]] = {{"x_um", x}, {"y_um", y}};
+    }
+    orbits.push_back({{"label", o.label}, {"speed_rpm", o.speed_rpm}, {"planes", op}});
+  }
+  return {{"speeds_rpm", speeds}, {"planes", planes}, {"peaks", peaks}, {"resonances_rpm", resonances},
+          {"orbits", orbits},
+          {"table3", {{"rows", rows}}},
+          {"max_radius_um", {{"amb1", r.max_radius_m[0] * 1e6}, {"disk", r.max_radius_m[1] * 1e6}, {"amb2", r.max_radius_m[2] * 1e6}}},
+          {"reached_rpm", r.reached_rpm}, {"ticks", r.ticks}, {"rig_time_s", r.rig_time_s}};
+}
+
+json runup_row_json(const campaign::RunupRow& row) {
+  json planes = json::object();
+  for (int p = 0; p < 3; ++p) {
+    const auto& pr = row.planes[static_cast<size_t>(p)];
+    planes[campaign::kPlaneNames[static_cast<size_t>(p)]] = {
+        {"amp_um", pr.amp_m * 1e6}, {"phase_deg", pr.phase_rad * 180 / kPi}, {"radius_um", pr.radius_m * 1e6},
+        {"x1x_um", {pr.x_m.real() * 1e6, pr.x_m.imag() * 1e6}}, {"y1x_um", {pr.y_m.real() * 1e6, pr.y_m.imag() * 1e6}}};
+  }
+  return {{"index", row.index}, {"t_s", row.t_s}, {"speed_rpm", row.speed_rpm}, {"planes", planes}};
+}
+
+}  // namespace amb::codec
