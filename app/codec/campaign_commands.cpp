@@ -62,6 +62,10 @@ campaign::SimRig simulated_rig(const model::RotorDescription& rotor, const json&
   return r;
 }
 
+json paper_rig_truth_json(int seed) {
+  return {{"kx_scale", 1.12}, {"ki_scale", 0.93}, {"delay_s", 150e-6}, {"noise_rms_m", 0.5e-6}, {"seed", seed}};
+}
+
 json rig_truth_json(const campaign::SimRig& r) {
   return {{"kx_scale", r.backend.chain.kx_scale}, {"ki_scale", r.backend.chain.ki_scale},
           {"delay_s", r.backend.chain.delay_s}, {"amplifier_bandwidth_hz", r.backend.chain.amplifier_bandwidth_hz},

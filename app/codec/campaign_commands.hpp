@@ -32,6 +32,12 @@ nlohmann::json run_paper(const nlohmann::json& request, const RunContext& ctx);
 /// Table 3 comparison as CSV (one line per controller and plane).
 std::string table3_csv(const nlohmann::json& paper_result);
 
+/// The paper rig's truth, the simulated rig's default in ambd (--sim-rig) and
+/// in the paper study: kx +12 %, ki -7 %, a 150 us loop delay and 0.5 um sensor
+/// noise against the nominal model (docs/PAPER_RIG.md: the deviations a
+/// validation must find), as the `rig` object of a campaign request.
+nlohmann::json paper_rig_truth_json(int seed = 1);
+
 /// The simulated rig of a request (rotor/preset, rig deviations, controller
 /// file or the paper PID). Exposed for tests.
 campaign::SimRig request_sim_rig(const nlohmann::json& request);

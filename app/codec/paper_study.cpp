@@ -93,10 +93,8 @@ json run_paper(const json& req, const RunContext& ctx) {
   if (req.contains("rotor")) model_req["rotor"] = req.at("rotor");
   else model_req["preset"] = req.value("preset", std::string("paper-rig"));
   const auto rotor = request_rotor(model_req);
-  // The rig's truth: the deviations unless given.
-  const json rig = with_overrides({{"kx_scale", 1.12}, {"ki_scale", 0.93}, {"delay_s", 150e-6},
-                                   {"noise_rms_m", 0.5e-6}, {"seed", req.value("seed", 1)}},
-                                  req.value("rig", json::object()));
+  // The rig's truth: the paper rig's deviations unless given.
+  const json rig = with_overrides(paper_rig_truth_json(req.value("seed", 1)), req.value("rig", json::object()));
   const int threads = req.value("threads", 0);
   // Stage weights for progress: FRF 60, validation 10, designs 5, steps 5, run-ups 20.
   double base = 0;

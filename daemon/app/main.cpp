@@ -45,6 +45,7 @@
 #include "daemon/net/http_server.hpp"
 #include "rt/core/error.hpp"
 #include "app/codec/design_commands.hpp"
+#include "app/codec/campaign_commands.hpp"
 #include "app/codec/schema.hpp"
 
 using namespace amb::daemon;
@@ -250,8 +251,7 @@ int main(int argc, char** argv) {
     // default allows 100 consecutive overruns (10 ms); udp (hardware) keeps
     // the loop's 3.
     ro.watchdog_overruns = cfg.value("watchdog_overruns", ro.io == "sim" ? 100 : ro.watchdog_overruns);
-    const json sim_rig = cfg.value("sim_rig", json{{"kx_scale", 1.12}, {"ki_scale", 0.93}, {"delay_s", 150e-6},
-                                                   {"noise_rms_m", 0.5e-6}, {"seed", 1}});
+    const json sim_rig = cfg.value("sim_rig", amb::codec::paper_rig_truth_json());
     ro.sim_rig = sim_rig;
     ro.unbalance_kg_m = cfg.value("unbalance_kg_m", 1e-5);
     ro.trial_window_s = cfg.value("trial_window_s", ro.trial_window_s);

@@ -19,7 +19,6 @@ namespace amb::daemon {
 using nlohmann::json;
 
 namespace {
-constexpr double kRpmPerRadS = 60.0 / (2.0 * kPi);
 
 json histogram_json(const loop::LatencyHistogram& h) {
   return {{"p50", h.percentile(0.5)}, {"p99", h.percentile(0.99)}, {"max", h.max()}};
@@ -71,7 +70,7 @@ void LiveRig::start(const codec::ControllerFile& safe_file, std::uint32_t safe_i
   lc.trial_window_s = options_.trial_window_s;
   lc.trial_orbit_fraction = options_.trial_orbit_fraction;
   lc.trial_growth_factor = options_.trial_growth_factor;
-  lc.stop_decel_rad_s2 = options_.stop_decel_rpm_s / kRpmPerRadS;
+  lc.stop_decel_rad_s2 = rpm_to_rad_s(options_.stop_decel_rpm_s);
   if (pacing_ == loop::Pacing::kDeadline) {
     lc.watchdog_max_gap_s = options_.watchdog_max_gap_s;
     lc.watchdog_missed_fraction = options_.watchdog_missed_fraction;
@@ -200,7 +199,7 @@ void LiveRig::emergency_stop() {
 void LiveRig::set_speed_rpm(double rpm) {
   {
     std::lock_guard lock(mutex_);
-    cmd_.speed_command_rad_s = rpm / kRpmPerRadS;
+    cmd_.speed_command_rad_s = rpm_to_rad_s(rpm);
     rig_.command(cmd_);
   }
   record("command", "info", "speed", {{"speed_command_rpm", rpm}});
@@ -225,7 +224,7 @@ void LiveRig::offer(const codec::ControllerFile& file, std::uint32_t id, const s
   rig_.offer_controller(std::move(c));
 }
 
-double LiveRig::speed_rpm() const noexcept { return speed_rad_s_.load(std::memory_order_relaxed) * kRpmPerRadS; }
+double LiveRig::speed_rpm() const noexcept { return rad_s_to_rpm(speed_rad_s_.load(std::memory_order_relaxed)); }
 
 std::pair<double, double> LiveRig::timing_p999_s() const noexcept {
   return {static_cast<double>(stats_.wake_latency_ns.percentile(0.999)) * 1e-9,
@@ -340,7 +339,7 @@ json LiveRig::state() const {
   s["lifecycle"] = loop::to_string(st.lifecycle);
   s["fault"] = loop::to_string(st.fault_cause);
   s["faults"] = faults;
-  s["speed_rpm"] = speed_rad_s_.load(std::memory_order_relaxed) * kRpmPerRadS;
+  s["speed_rpm"] = rad_s_to_rpm(speed_rad_s_.load(std::memory_order_relaxed));
   s["backend"] = options_.io;
   s["telemetry_dropped"] = st.telemetry_dropped;
   s["swaps"] = st.swaps;
@@ -354,7 +353,7 @@ json LiveRig::state() const {
   s["alarm_cleared_through"] = events_ != nullptr ? events_->alarm_cleared_through() : 0;
   {
     std::lock_guard lock(mutex_);
-    s["speed_command_rpm"] = cmd_.speed_command_rad_s * kRpmPerRadS;
+    s["speed_command_rpm"] = rad_s_to_rpm(cmd_.speed_command_rad_s);
     s["levitate_command"] = cmd_.levitate;
     auto it = names_.find(st.active_controller_id);
     s["active_controller"] = {{"id", st.active_controller_id},

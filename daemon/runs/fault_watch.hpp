@@ -31,7 +31,7 @@ class FaultWatch final : public StreamSink {
       return;
     }
     if (!armed_ || tripped_.load(std::memory_order_relaxed)) return;
-    speed_rpm_.store(s.speed_rad_s * 60.0 / (2 * kPi), std::memory_order_relaxed);
+    speed_rpm_.store(rad_s_to_rpm(s.speed_rad_s), std::memory_order_relaxed);
     tripped_.store(true, std::memory_order_release);
     stop_run_.store(true);
   }

@@ -63,7 +63,7 @@ json RunManager::record_run(const json& params, const codec::RunContext& ctx, st
     double chunk_max[3] = {0, 0, 0};
     for (const auto& s : got) {
       data.push_back(static_cast<float>(s.t_s - c0));
-      data.push_back(static_cast<float>(s.speed_rad_s * 60.0 / (2 * kPi)));
+      data.push_back(static_cast<float>(rad_s_to_rpm(s.speed_rad_s)));
       for (std::size_t c = 0; c < 6; ++c) {
         data.push_back(static_cast<float>(s.monitored_m[c] * 1e6));
         chunk_max[c / 2] = std::max(chunk_max[c / 2], std::abs(s.monitored_m[c]) * 1e6);

@@ -1,5 +1,7 @@
 #include "daemon/stream/hub.hpp"
 
+#include "rt/core/units.hpp"
+
 #include <cmath>
 
 namespace amb::daemon {
@@ -108,7 +110,7 @@ json telemetry_json(const TelemetrySample& s, std::uint64_t dropped) {
   };
   return {{"type", "telemetry"},
           {"t_s", s.t_s},
-          {"speed_rpm", s.speed_rad_s * 60.0 / (2.0 * 3.14159265358979323846)},
+          {"speed_rpm", rad_s_to_rpm(s.speed_rad_s)},
           {"planes", {{"amb1", plane(0)}, {"disk", plane(1)}, {"amb2", plane(2)}}},
           {"currents_A", s.current_A},
           {"lifecycle", loop::to_string(s.lifecycle)},

@@ -144,7 +144,7 @@ double RigLoop::excitation_value(std::int64_t k) noexcept {
     if (e.kind == Excitation::Kind::kSine && std::isfinite(e.frequency_hz) && std::isfinite(e.phase_rad)) {
       // Phase from the integer tick count: no accumulated rounding over a record.
       const double cycles = e.frequency_hz * (static_cast<double>(n) * config_.period_s());
-      v = e.amplitude_A * std::sin(2.0 * 3.14159265358979323846 * (cycles - std::floor(cycles)) + e.phase_rad);
+      v = e.amplitude_A * std::sin(2.0 * kPi * (cycles - std::floor(cycles)) + e.phase_rad);
     } else if (e.kind == Excitation::Kind::kTable && (e.table_slot == 0 || e.table_slot == 1) && e.table_length > 0 &&
                static_cast<std::size_t>(e.table_length) <= excitation_tables_[static_cast<std::size_t>(e.table_slot)].size()) {
       slot = e.table_slot;

@@ -92,6 +92,7 @@
 #include <vector>
 
 #include "rt/bridge/spsc_ring.hpp"
+#include "rt/core/units.hpp"
 #include "rt/bridge/triple_buffer.hpp"
 #include "rt/control/controller.hpp"
 #include "rt/loop/clock.hpp"
@@ -147,7 +148,7 @@ struct LoopConfig {
   double watchdog_missed_fraction = 0.0;  ///< missed share of periods over the window that trips (0: off)
   double watchdog_window_s = 0.1;       ///< window of watchdog_missed_fraction
   double stop_decel_rad_s2 = 104.71975511965977;  ///< kRamp deceleration (1,000 rpm/s)
-  double rest_speed_rad_s = 3.141592653589793;    ///< kRamp delevitates below this (30 rpm)
+  double rest_speed_rad_s = rpm_to_rad_s(30.0);  ///< kRamp delevitates below this
   double trial_window_s = 0.0;          ///< trial after each swap (0: off)
   double trial_orbit_fraction = 0.6;    ///< of touchdown_clearance_m
   double trial_growth_factor = 4.0;     ///< envelope / envelope at the swap

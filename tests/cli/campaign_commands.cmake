@@ -53,7 +53,10 @@ function(expect_refused pointer)
     message(FATAL_ERROR "${ARGN}: expected exit 2 with pointer ${pointer}, got ${rc}: ${err}")
   endif()
 endfunction()
-expect_refused("/frequencies_hz/1" frf --frequencies 100:5000:2)
+# --frequencies is a grid ({"frequencies": {start_hz, stop_hz, count}}): the one validation where the
+# request enters (the kind's prepare, as in ambd) names its stop_hz. Before issue 13 the CLI skipped the
+# cross-field check and the campaign's own check named /frequencies_hz/1, a field the request did not have.
+expect_refused("/frequencies/stop_hz" frf --frequencies 100:5000:2)
 file(WRITE ${WORK}/short.json "{\"preset\": \"paper-rig\", \"frequencies_hz\": [10], \"record_samples\": 1000}")
 expect_refused("/record_samples" frf --request ${WORK}/short.json)
 expect_refused("/max_rpm" runup --preset paper-rig --max-rpm 12000)

@@ -67,7 +67,8 @@ def main():
             check(st == 200, "levitate")
             time.sleep(0.5)
             st, _, p = d.http("POST", "/api/v1/runs", {"kind": "runup", "controller_id": 1, "params": {"live": True}})
-            r = wait(d, p["id"]) if st == 202 else {"state": "refused"}
+            # refused at entry (422 problem+json with its pointer) or failed when run: either way it names /controller
+            r = wait(d, p["id"]) if st == 202 else {"state": "refused", "problem": p}
             check(r["state"] in ("failed", "refused") and "/controller" in str(r), "live campaign refuses a controller")
             live = start(d, {"kind": "frf", "params": dict(FRF, live=True)})
             check(live["state"] == "completed", f"live FRF completed ({live.get('error')})")

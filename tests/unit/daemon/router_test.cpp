@@ -235,11 +235,14 @@ TEST(Router, LiveRigRunsAreOneAtATimeRecordKeepsSamplesAndAbortWorks) {
   EXPECT_EQ(private_rig.status, 202) << private_rig.body;
   EXPECT_EQ(d.call("POST", "/api/v1/rig/commands", R"({"command":"levitate"})").status, 409);
   EXPECT_EQ(d.call_json("GET", "/api/v1/rig").at("run_id"), id);
-  // Until six 50 ms chunks are committed (~0.3 s of rig time; on a loaded
-  // machine a fixed 0.4 s sleep saw only 27 samples).
+  // Until six chunks and more than 40 samples are committed. Chunks are 50 ms
+  // of wall time; on a loaded machine the simulated rig runs slower than wall
+  // time, so six chunks held only 36 samples: wait for the samples themselves.
   for (int i = 0; i < 500; ++i) {
     const auto pts = d.call_json("GET", "/api/v1/runs/" + std::to_string(id) + "/points?limit=500");
-    if (pts.at("items").size() >= 6) break;
+    const auto now = d.call("GET", "/api/v1/runs/" + std::to_string(id) + "/samples?format=binary");
+    const std::string committed = now.status == 200 ? now.header("X-Amb-Samples") : "";
+    if (pts.at("items").size() >= 6 && !committed.empty() && std::stoul(committed) > 40) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   auto ab = d.call("POST", "/api/v1/runs/" + std::to_string(id) + "/abort");

@@ -67,8 +67,8 @@ Trace run(SimBackend& b, std::int64_t& k, int ticks, bool control, Pd pd = Pd())
       r.finite = r.finite && std::isfinite(x);
       r.max_abs = std::max(r.max_abs, std::abs(x));
     }
-    loop::CurrentFrame c = control ? pd.step(f, 2000 * kPi / 30) : loop::CurrentFrame{};
-    c.speed_command_rad_s = 2000 * kPi / 30;  // the drive keeps turning either way
+    loop::CurrentFrame c = control ? pd.step(f, rpm_to_rad_s(2000)) : loop::CurrentFrame{};
+    c.speed_command_rad_s = rpm_to_rad_s(2000);  // the drive keeps turning either way
     b.write_currents(t, c);
   }
   return r;

@@ -14,24 +14,16 @@
 #include "rt/io/point_mass_rig.hpp"
 #include "rt/loop/clock.hpp"
 #include "rt/loop/loop.hpp"
+#include "tests/unit/rt/loop/levitation_pid.hpp"
 
 namespace amb::loop {
 namespace {
 
 constexpr std::int64_t kP = 100'000;  // ns
 
-control::PidConfig pid_config(double kp, double limit_A = 2.5, double kd = 17.0, double ki = 2.4e5) {
-  control::PidConfig cfg;
-  cfg.ts_s = 1e-4;
-  for (auto& a : cfg.axis) {
-    a.kp_A_per_m = kp;
-    a.ki_A_per_m_s = ki;
-    a.kd_A_s_per_m = kd;
-    a.derivative_cutoff_hz = 2000.0;
-    a.u_min_A = -limit_A;
-    a.u_max_A = limit_A;
-  }
-  return cfg;
+/// The shared levitation PID (levitation_pid.hpp) with kp and the current limit chosen.
+control::PidConfig pid_config(double kp, double limit_A = 2.5) {
+  return testing::levitation_pid_config(kp, 17.0, 2.4e5, limit_A);
 }
 
 std::unique_ptr<control::Controller> pid(std::uint32_t id, double kp) {
