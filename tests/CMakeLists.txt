@@ -55,14 +55,14 @@ add_test(NAME layering.core_has_no_json_or_net COMMAND ${CMAKE_COMMAND}
   -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 
 # Style: no function over 120 lines and no file over 600 in the C++ sources
-# (tests, schemas and vendored code excepted). Report-only: it prints the
-# offenders and passes; AMB_STYLE_STRICT=1 in the environment makes it fail.
+# (tests, schemas and vendored code excepted). Strict since issue 13 left none:
+# an offender fails the suite.
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_FOUND)
   add_test(NAME style.function_and_file_length
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/style/function_and_file_length.py
             ${PROJECT_SOURCE_DIR})
-  set_tests_properties(style.function_and_file_length PROPERTIES LABELS style)
+  set_tests_properties(style.function_and_file_length PROPERTIES LABELS style ENVIRONMENT AMB_STYLE_STRICT=1)
 endif()
 
 # ---------------------------------------------------------------------------
