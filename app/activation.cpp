@@ -181,9 +181,15 @@ ActivationReport check_activation(const RigProfile& profile, const codec::Contro
   if (all_stable) {
     // Margins where the rig is now and at the top of its range.
     const auto names = channel_names(static_cast<int>(n_amb));
-    const std::size_t now = static_cast<std::size_t>(std::find(speeds.begin(), speeds.end(), current) - speeds.begin());
-    r.channels = channel_checks(plants[now], K, current, names, policy.check_grid);
-    if (policy.margins_at_top_speed && speeds.back() != current) {
+    // The grid point nearest the current speed: speed_grid merges a current
+    // speed within 1e-6 rpm of a grid point into it (3000.0000000000005 rpm
+    // from the drive is the 3000 rpm point), so an exact find would miss.
+    const auto nearest = std::min_element(speeds.begin(), speeds.end(), [current](double a, double b) {
+      return std::abs(a - current) < std::abs(b - current);
+    });
+    const auto now = static_cast<std::size_t>(nearest - speeds.begin());
+    r.channels = channel_checks(plants[now], K, speeds[now], names, policy.check_grid);
+    if (policy.margins_at_top_speed && now + 1 != speeds.size()) {
       const auto at_top = channel_checks(plants.back(), K, speeds.back(), names, policy.check_grid);
       for (std::size_t i = 0; i < at_top.size(); ++i) merge_worst(r.channels[i], at_top[i]);
     }

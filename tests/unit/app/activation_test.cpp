@@ -89,6 +89,22 @@ TEST(Activation, SafePidOnTheNominalRigIsStableEverywhereAndNamesItsChannels) {
               to_string(r.decision), r.reason.c_str(), r.zone, r.min_delay_margin_s * 1e3, r.elapsed_s * 1e3);
 }
 
+// The drive reports 3000 rpm as 3000.0000000000005 (rad/s -> rpm): the grid
+// merges it into its 3000 rpm point, and the margins are those of that point
+// -- the same as at exactly 3000 rpm (an exact lookup of the current speed read
+// past the end of the plants, and the README's activation answered 422).
+TEST(Activation, ACurrentSpeedJustOffAGridPointUsesThatPoint) {
+  const auto exact = check_activation(paper_rig_profile(), pid_file(1.0), 3000.0, LoopTiming{});
+  const auto off = check_activation(paper_rig_profile(), pid_file(1.0), 3000.0000000000005, LoopTiming{});
+  ASSERT_EQ(off.channels.size(), exact.channels.size());
+  ASSERT_EQ(off.speeds.size(), exact.speeds.size());
+  for (std::size_t i = 0; i < off.channels.size(); ++i) {
+    EXPECT_EQ(off.channels[i].sensitivity_peak, exact.channels[i].sensitivity_peak) << off.channels[i].name;
+    EXPECT_EQ(off.channels[i].at_speed_rpm, exact.channels[i].at_speed_rpm);
+  }
+  EXPECT_EQ(off.decision, exact.decision);
+}
+
 // The must-show: stable on the nominal rig, unstable on a validated
 // model with kx 40 % higher -- refused there with the poles, accepted on the
 // nominal profile; and the simulated rig agrees with both verdicts.
