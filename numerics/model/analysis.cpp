@@ -19,8 +19,11 @@ const char* to_string(Whirl w) {
   return "none";
 }
 
-namespace {
+bool is_resonant(const DampedMode& d) {
+  return d.eigenvalue.imag() > 0 && d.zeta < kResonantZetaLimit;
+}
 
+namespace {
 
 Whirl classify(const FemModel& m, const CVec& shape) {
   double num = 0, den = 0;
@@ -162,7 +165,7 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
     });
     std::vector<DampedMode> osc;
     for (auto& d : all)
-      if (d.eigenvalue.imag() > 0 && osc.size() < nb + 4) osc.push_back(std::move(d));
+      if (is_resonant(d) && osc.size() < nb + 4) osc.push_back(std::move(d));
     std::vector<int> assign(nb, -1);
     if (s == 0) {
       for (size_t k = 0; k < nb && k < osc.size(); ++k) assign[k] = static_cast<int>(k);

@@ -27,6 +27,16 @@
 // Mode tracking along the Campbell diagram pairs the modes at consecutive
 // speeds by the modal assurance criterion of their displacement shapes
 // (greedy on the largest MAC), so crossing branches keep their identity.
+//
+// Only resonant modes are tracked and can give critical speeds: a mode of
+// damping ratio zeta has the receptance 1/(wn^2 - W^2 + 2 i zeta wn W), whose
+// magnitude has a maximum (at W = wn sqrt(1 - 2 zeta^2)) only for
+// zeta < 1/sqrt(2); the unbalance response W^2/(...) likewise peaks (at
+// W = wn / sqrt(1 - 2 zeta^2)) only then. A mode at or above that damping --
+// an overdamped pair made slightly complex by gyroscopic coupling, the
+// integrator pole of a PID-levitated rotor -- responds with no peak at any
+// speed, so a crossing of its tiny "damped frequency" with the 1x line is not
+// a critical speed (it showed up as criticals at ~0 and ~100-200 rpm).
 #pragma once
 
 #include <functional>
@@ -56,6 +66,14 @@ struct DampedMode {
 std::vector<DampedMode> damped_modes(const FemModel& model, Boundary b, double omega_rad_s,
                                      int max_modes = 0);
 
+/// Damping ratio at and above which a mode has no resonance peak (see the
+/// header): 1/sqrt(2). Such modes are not tracked in Campbell diagrams.
+inline constexpr double kResonantZetaLimit = 0.70710678118654752;
+
+/// True when the mode is oscillatory with a resonance peak: Im lambda > 0 and
+/// zeta < kResonantZetaLimit (an unstable mode, zeta < 0, is resonant too).
+bool is_resonant(const DampedMode& d);
+
 struct CampbellBranch {
   std::vector<double> freq_hz;  ///< damped frequency at each speed
   std::vector<double> zeta;
@@ -77,7 +95,7 @@ struct CampbellResult {
   std::vector<CriticalSpeed> critical_speeds;
 };
 
-/// Campbell diagram: `n_branches` lowest oscillatory modes tracked over the
+/// Campbell diagram: `n_branches` lowest resonant modes (is_resonant) tracked over the
 /// given speeds (rpm, ascending). Throws ConfigError for an empty or
 /// non-ascending speed list.
 /// basis_modes <= 0 means the complete basis (all modes: the full model).
@@ -88,7 +106,9 @@ CampbellResult campbell(const FemModel& model, Boundary b, const std::vector<dou
 /// modes can be given as displacement shapes in the model's DOFs (e.g. the
 /// rotor in closed loop with its AMB controller, numerics/design/rotor):
 /// `modes_at(omega_rad_s)` returns the modes at a speed (any order; only
-/// those with Im lambda > 0 are tracked).
+/// resonant ones, is_resonant, are tracked). A branch with no resonant match
+/// at a speed is NaN there; a critical speed is reported only between two
+/// speeds where its branch is resonant.
 CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branches,
                               const std::function<std::vector<DampedMode>(double)>& modes_at);
 

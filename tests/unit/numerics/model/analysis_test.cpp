@@ -493,6 +493,48 @@ TEST(Orbit, HandCases) {
   EXPECT_NEAR(o.minor_m, 1.0, 1e-14);
 }
 
+// Critical speeds come only from resonant modes (zeta < 1/sqrt(2), the
+// damping below which a second-order receptance or unbalance response has a
+// peak). Four constant-frequency modes given by their eigenvalues
+// lambda = wn (-zeta + i sqrt(1 - zeta^2)); each flat branch meets the 1x line
+// at exactly 60 x its damped frequency (linear interpolation of a flat line is
+// exact, so 1e-9 relative):
+//  - wn 0.5 Hz, zeta 0.9999 (an overdamped pair, damped frequency 0.007 Hz):
+//    not resonant; it used to give a "critical" at ~0.4 rpm;
+//  - wn 50 Hz, zeta 0.02: critical at 3000 sqrt(1 - 0.0004) rpm;
+//  - wn 80 Hz, zeta 0.75 (just above 1/sqrt(2)): not resonant;
+//  - wn 100 Hz, zeta 0.69 (just below): critical at 6000 sqrt(1 - 0.4761) rpm.
+TEST(CriticalSpeeds, OnlyResonantModesGiveCriticalSpeeds) {
+  struct Pole { double wn_hz, zeta; };
+  const std::vector<Pole> poles = {{0.5, 0.9999}, {50.0, 0.02}, {80.0, 0.75}, {100.0, 0.69}};
+  auto modes_at = [&](double) {
+    std::vector<DampedMode> out;
+    for (size_t k = 0; k < poles.size(); ++k) {
+      DampedMode d;
+      const double wn = 2 * kPi * poles[k].wn_hz, z = poles[k].zeta;
+      d.eigenvalue = cdouble(-z * wn, wn * std::sqrt(1 - z * z));
+      d.damped_freq_hz = d.eigenvalue.imag() / (2 * kPi);
+      d.natural_freq_hz = poles[k].wn_hz;
+      d.zeta = z;
+      d.whirl = Whirl::kForward;
+      d.shape = CVec::Zero(4);
+      d.shape(static_cast<Eigen::Index>(k)) = 1.0;  // orthogonal shapes: MAC 0 or 1
+      out.push_back(d);
+    }
+    return out;
+  };
+  std::vector<double> rpm;
+  for (int k = 0; k <= 100; ++k) rpm.push_back(100.0 * k);
+  const auto c = track_campbell(rpm, 4, modes_at);
+  ASSERT_EQ(c.critical_speeds.size(), 2u);
+  EXPECT_LT(rel(c.critical_speeds[0].speed_rpm, 3000.0 * std::sqrt(1 - 0.02 * 0.02)), 1e-9);
+  EXPECT_LT(rel(c.critical_speeds[1].speed_rpm, 6000.0 * std::sqrt(1 - 0.69 * 0.69)), 1e-9);
+  // Only the two resonant modes are tracked; the other branches stay empty.
+  int tracked = 0;
+  for (const auto& b : c.branches) tracked += std::isfinite(b.freq_hz.front()) ? 1 : 0;
+  EXPECT_EQ(tracked, 2);
+}
+
 TEST(UnbalanceResponse, BadInputIsNamed) {
   const auto model = assemble(DiskRotor(kGyroDensity).r);
   auto field = [&](const std::vector<double>& rpm, const std::vector<Unbalance>& u,

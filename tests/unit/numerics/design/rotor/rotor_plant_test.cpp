@@ -1,6 +1,7 @@
 // The rotor design plant: pieces against closed forms.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "rt/core/error.hpp"
@@ -124,6 +125,29 @@ TEST(ClosedLoopCampbell, PaperRigShowsThreeCriticalSpeedsWithTheSecondAndThirdCl
   const auto& first = c.branches[static_cast<size_t>(fwd[0].branch)];
   EXPECT_LT(first.zeta.front(), 0.1);  // a lightly damped (bending) mode
   EXPECT_GT(c.branches[static_cast<size_t>(fwd[1].branch)].zeta.front(), first.zeta.front());
+}
+
+// The PID-levitated rig has overdamped branches (the integrator poles, made
+// slightly complex by the gyroscopic coupling of the planes, zeta ~ 1): they
+// used to be reported as critical speeds at 0.004 and 99 rpm. Every critical
+// speed must lie on a resonant branch (zeta < 1/sqrt(2) on both sides of the
+// crossing), and none may lie below the lowest closed-loop mode of the rotor
+// that can resonate: no resonant branch of this rig is below 50 Hz = 3000 rpm
+// (free-free 1st bending 75 Hz, bearing modes ~100 Hz), so 1000 rpm is a
+// generous floor.
+TEST(ClosedLoopCampbell, OverdampedBranchesGiveNoCriticalSpeed) {
+  const auto m = model::assemble(model::paper_rig());
+  std::vector<double> rpm;
+  for (int k = 0; k <= 100; ++k) rpm.push_back(100.0 * k);
+  const auto c = closed_loop_campbell(m, paper_rig_loop(), paper_rig_pid(), rpm, 8);
+  ASSERT_FALSE(c.critical_speeds.empty());
+  for (const auto& s : c.critical_speeds) {
+    EXPECT_GT(s.speed_rpm, 1000.0);
+    const auto& b = c.branches[static_cast<size_t>(s.branch)];
+    const auto i = static_cast<size_t>(std::upper_bound(rpm.begin(), rpm.end(), s.speed_rpm) - rpm.begin());
+    ASSERT_GT(i, 0u);
+    for (size_t j : {i - 1, std::min(i, rpm.size() - 1)}) EXPECT_LT(b.zeta[j], model::kResonantZetaLimit);
+  }
 }
 
 }  // namespace
