@@ -45,6 +45,8 @@ commands (controller design; request: schema/design_request.schema.json):
               continuous plant (--plant FILE with q_mod, r, re in the request)
   check       closed-loop poles, margins and ISO 14839-3 zone of --controller FILE on the rig
               plant (or on --plant FILE); exit status 5 when the loop is unstable
+              (design-lqg: exit 5, with design.verdict.reason, when the reduced loop is unstable
+               or in ISO zone D)
   campbell-cl Campbell diagram of the rotor in closed loop with its PID (paper Fig. 9)
 
 commands (rig loop; request: schema/rig_request.schema.json):
@@ -303,6 +305,13 @@ int run(const std::vector<std::string>& args) {
                                      : amb::codec::run_model_command(cmd, req);
   write_result(cl, result);
   if (cmd == "check" && !result.value("stable", false)) return 5;
+  // A PID+LQG whose reduced loop fails its checks is refused, with the reason
+  // in design.verdict (the file is still written, for inspection).
+  if (cmd == "design-lqg" && result.contains("design") && result.at("design").contains("verdict") &&
+      !result.at("design").at("verdict").value("accepted", true)) {
+    std::cerr << "amb design-lqg: refused: " << result.at("design").at("verdict").value("reason", "") << "\n";
+    return 5;
+  }
   return 0;
 }
 

@@ -165,6 +165,35 @@ json to_json(const LoopCheck& c) {
   return j;
 }
 
+namespace {
+
+// Whether a designed PID+LQG may be handed on: the reduced controller in the
+// loop with the delayed plant must be stable and in ISO 14839-3 zone C or
+// better (the bar for both LQGs). The reason names the failing check.
+json lqg_verdict(const LoopCheck& c) {
+  char worst = 'A';
+  const SensitivityPeak* worst_peak = nullptr;
+  for (const auto& s : c.sensitivity)
+    if (!worst_peak || s.peak > worst_peak->peak) {
+      worst_peak = &s;
+      worst = std::max(worst, s.zone);
+    }
+  std::string reason;
+  if (!c.stability.stable) {
+    reason = "the reduced loop is unstable: max pole modulus " + std::to_string(c.stability.max_modulus) + ", " +
+             std::to_string(c.stability.unstable_poles.size()) + " poles on or outside the unit circle";
+  } else if (worst == 'D' && worst_peak) {
+    reason = "the reduced loop is in ISO 14839-3 zone D: sensitivity " + std::to_string(worst_peak->peak) +
+             " at " + std::to_string(worst_peak->freq_rad_s / (2 * kPi)) + " Hz on channel " +
+             std::to_string(worst_peak->channel);
+  }
+  json v = {{"accepted", reason.empty()}};
+  if (!reason.empty()) v["reason"] = reason;
+  return v;
+}
+
+}  // namespace
+
 ControllerFile controller_from_json(const json& j, const std::string& prefix) {
   validate_schema("controller", j, prefix);
   ControllerFile c;
@@ -264,7 +293,8 @@ json run_design_command(const std::string& cmd, const json& req) {
                   {"error_bound", r.error_bound}, {"hinf_error", r.hinf_error},
                   {"lqr_residual", r.lqr_residual}, {"kalman_residual", r.kalman_residual},
                   {"regulator_poles", cplx(r.regulator_poles)}, {"estimator_poles", cplx(r.estimator_poles)},
-                  {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()}};
+                  {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()},
+                  {"controller_unstable_poles", r.controller_unstable_poles}};
       const auto dplant = c2d_zoh(plant, spec.ts_s);
       c.plant_hash = plant_hash(dplant);
       // The plant is stable on its own: the LQG closes a loop around it.
@@ -302,7 +332,8 @@ json run_design_command(const std::string& cmd, const json& req) {
                 {"full_order", d.lqg.controller_full.n_states()}, {"reduced_order", d.lqg.controller_reduced.n_states()},
                 {"hsv_plant", vec(d.lqg.hsv_plant)}, {"hsv_controller", vec(d.lqg.hsv_controller)},
                 {"error_bound", d.lqg.error_bound}, {"hinf_error", d.lqg.hinf_error},
-                {"lqr_residual", d.lqg.lqr_residual}, {"kalman_residual", d.lqg.kalman_residual}};
+                {"lqr_residual", d.lqg.lqr_residual}, {"kalman_residual", d.lqg.kalman_residual},
+                {"controller_unstable_poles", d.lqg.controller_unstable_poles}, {"verdict", lqg_verdict(d.check)}};
     c.plant_hash = plant_hash(rc.plant.discrete);
     c.checks = to_json(d.check);
     return to_json(c);

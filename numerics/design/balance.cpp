@@ -13,6 +13,22 @@ namespace {
 
 void check_sys(const StateSpace& s) { detail::require_state_space(s); }
 
+// ||G1 - G2||_inf of two stable systems (AB13DD on the error system).
+std::pair<double, double> hinf_difference(const Mat& A1, const Mat& B1, const Mat& C1, const Mat& D1,
+                                          const Mat& A2, const Mat& B2, const Mat& C2, const Mat& D2) {
+  const auto n1 = A1.rows(), n2 = A2.rows();
+  StateSpace e;
+  e.A = Mat::Zero(n1 + n2, n1 + n2);
+  e.A.topLeftCorner(n1, n1) = A1;
+  e.A.bottomRightCorner(n2, n2) = A2;
+  e.B = Mat(n1 + n2, B1.cols());
+  e.B << B1, B2;
+  e.C = Mat(C1.rows(), n1 + n2);
+  e.C << C1, -C2;
+  e.D = D1 - D2;
+  return hinf_norm(e);
+}
+
 }  // namespace
 
 BalancedRealization balanced_realization(const StateSpace& sys) {
@@ -98,18 +114,43 @@ ReductionResult reduce(const StateSpace& sys, Eigen::Index order, ReductionMetho
   out.sys.output_names = sys.output_names;
   out.hsv = red.hsv;
   out.error_bound = 2.0 * red.hsv.tail(n - red.order).sum();
-  // Error system G - Gr.
-  const auto nr = red.A.rows();
-  StateSpace e;
-  e.A = Mat::Zero(n + nr, n + nr);
-  e.A.topLeftCorner(n, n) = sys.A;
-  e.A.bottomRightCorner(nr, nr) = red.A;
-  e.B = Mat(n + nr, sys.B.cols());
-  e.B << sys.B, red.B;
-  e.C = Mat(sys.C.rows(), n + nr);
-  e.C << sys.C, -red.C;
-  e.D = sys.D - red.D;
-  const auto h = hinf_norm(e);
+  const auto h = hinf_difference(sys.A, sys.B, sys.C, sys.D, red.A, red.B, red.C, red.D);
+  out.hinf_error = h.first;
+  out.hinf_error_freq_rad_s = h.second;
+  return out;
+}
+
+ReductionResult reduce_stable_part(const StateSpace& sys, Eigen::Index order, ReductionMethod method) {
+  check_sys(sys);
+  const auto n = sys.A.rows();
+  if (order < 0 || order > n) throw ConfigError("/order", "must be in [0, n]");
+  const bool spa = method == ReductionMethod::kSingularPerturbation;
+  auto run = [&](int ord) {
+    return spa ? slicot::ab09nd(slicot::Time::kContinuous, sys.A, sys.B, sys.C, sys.D, ord, true)
+               : slicot::ab09md(slicot::Time::kContinuous, sys.A, sys.B, sys.C, sys.D, ord, true);
+  };
+  const auto red = run(static_cast<int>(order));
+  if (red.order_raised)
+    throw ConfigError("/order", "the system has " + std::to_string(red.unstable_order) +
+                                    " unstable poles, which are kept: the order must be at least that");
+  ReductionResult out;
+  out.sys.A = red.A;
+  out.sys.B = red.B;
+  out.sys.C = red.C;
+  out.sys.D = red.D;
+  out.sys.input_names = sys.input_names;
+  out.sys.output_names = sys.output_names;
+  out.hsv = red.hsv;
+  out.unstable_order = red.unstable_order;
+  const auto nu = red.unstable_order, nsr = red.order - nu;
+  out.error_bound = 2.0 * red.hsv.tail(red.stable_order - nsr).sum();
+  // The stable part of G in the same decomposition (nothing discarded but
+  // states of zero hsv), so that the error system G_s - G_sr is stable.
+  const auto full = run(static_cast<int>(n));
+  const auto nsf = full.order - nu;
+  const auto h = hinf_difference(full.A.bottomRightCorner(nsf, nsf), full.B.bottomRows(nsf),
+                                 full.C.rightCols(nsf), full.D, red.A.bottomRightCorner(nsr, nsr),
+                                 red.B.bottomRows(nsr), red.C.rightCols(nsr), red.D);
   out.hinf_error = h.first;
   out.hinf_error_freq_rad_s = h.second;
   return out;

@@ -19,6 +19,11 @@
 //   hsv(r) <= ||G - Gr||_inf <= 2 sum_{i>r} hsv(i),
 // and we measure the achieved ||G - Gr||_inf with AB13DD on the error system
 // so the caller sees the real number, not only the bound.
+//
+// An LQG controller need not be stable, and balanced methods need a stable
+// system. reduce_stable_part (AB09ND / AB09MD) splits G = G_s + G_u, keeps the
+// unstable part exactly and reduces the stable one, with the bound above on
+// the stable part's Hankel singular values.
 #pragma once
 
 #include "rt/core/types.hpp"
@@ -55,6 +60,7 @@ struct ReductionResult {
   double error_bound = 0;      ///< 2 * sum of the discarded hsv
   double hinf_error = 0;       ///< achieved ||G - Gr||_inf (AB13DD)
   double hinf_error_freq_rad_s = 0;  ///< where it is attained
+  Eigen::Index unstable_order = 0;   ///< reduce_stable_part: unstable poles kept exactly
 };
 
 /// Reduce a stable continuous system to `order` states (0 <= order <= n).
@@ -64,6 +70,20 @@ struct ReductionResult {
 /// is not stable.
 ReductionResult reduce(const StateSpace& sys, Eigen::Index order,
                        ReductionMethod method = ReductionMethod::kSingularPerturbation);
+
+/// Reduce a system that may be unstable (SLICOT AB09ND / AB09MD): split
+/// G = G_s + G_u additively (G_u: the poles with Re >= -sqrt(eps), kept exactly
+/// in the leading unstable_order states of the result, upper real Schur form),
+/// reduce G_s by the chosen method (singular perturbation keeps the DC gain of
+/// G_s, hence G(0) = Gr(0) when G has no pole at 0), and return Gr = G_sr + G_u.
+/// `order` counts all states, unstable ones included. hsv are the stable
+/// part's, error_bound = 2 * sum of its discarded hsv, and hinf_error is the
+/// measured ||G_s - G_sr||_inf = ||G - Gr||_inf (G_u cancels exactly).
+/// Throws ConfigError("/order") if order is out of [0, n] or below the number
+/// of unstable poles; NumericError when SLICOT cannot separate the stable and
+/// unstable parts (eigenvalues too close across the boundary).
+ReductionResult reduce_stable_part(const StateSpace& sys, Eigen::Index order,
+                                   ReductionMethod method = ReductionMethod::kSingularPerturbation);
 
 /// H-infinity norm (peak of sigma_max over frequency) of a stable system via
 /// AB13DD, returning {norm, frequency [rad/s]}.

@@ -162,19 +162,24 @@ void reduce_controller(const LqgSpec& spec, LqgResult& out) {
     out.controller_reduced = k;
     return;
   }
+  ReductionResult red;
   try {
-    const auto red = reduce(k, spec.reduced_order, spec.reduction);
-    out.controller_reduced = red.sys;
-    out.controller_reduced.input_names = k.input_names;
-    out.controller_reduced.output_names = k.output_names;
-    out.hsv_controller = red.hsv;
-    out.error_bound = red.error_bound;
-    out.hinf_error = red.hinf_error;
+    // An LQG controller need not be stable (the regulator and the estimator
+    // are, their interconnection K(s) not necessarily): its unstable poles are
+    // kept exactly and only the stable part is reduced.
+    red = reduce_stable_part(k, spec.reduced_order, spec.reduction);
+  } catch (const ConfigError& e) {
+    throw ConfigError("/reduced_order", std::string("cannot reduce the full-order controller: ") + e.what());
   } catch (const NumericError& e) {
-    throw NumericError(std::string("design_lqg: reducing the full-order controller failed "
-                                   "(an unstable LQG controller cannot be reduced by balanced "
-                                   "methods; use reduced_order = 0): ") + e.what());
+    throw NumericError(std::string("design_lqg: reducing the full-order controller failed: ") + e.what());
   }
+  out.controller_reduced = red.sys;
+  out.controller_reduced.input_names = k.input_names;
+  out.controller_reduced.output_names = k.output_names;
+  out.hsv_controller = red.hsv;
+  out.error_bound = red.error_bound;
+  out.hinf_error = red.hinf_error;
+  out.controller_unstable_poles = red.unstable_order;
 }
 
 }  // namespace

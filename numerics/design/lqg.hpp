@@ -84,9 +84,13 @@ struct LqgResult {
   StateSpace controller_reduced;   ///< y -> v, reduced_order states
   DiscreteStateSpace controller_discrete;  ///< discretised reduced controller, y -> v
   Vec hsv_plant;                   ///< Hankel singular values of the plant
-  Vec hsv_controller;              ///< of the full controller (empty if not reduced)
+  Vec hsv_controller;              ///< of the full controller's stable part (empty if not reduced)
   double error_bound = 0;          ///< 2 * sum of discarded controller hsv
   double hinf_error = 0;           ///< achieved ||K_full - K_red||_inf
+  /// Unstable poles of the full-order controller (Re >= -sqrt(eps)): an LQG
+  /// is not stable in general. They are kept exactly in the reduced one, and
+  /// only the stable part is reduced (balance.hpp, reduce_stable_part).
+  Eigen::Index controller_unstable_poles = 0;
 };
 
 /// Design the parallel LQG for a STABLE continuous plant (the PID-stabilised

@@ -227,6 +227,66 @@ ReductionOutput reduce_impl(const char* routine, bool spa, Time time, const Mat&
   return out;
 }
 
+// AB09ND (SPA) / AB09MD (truncation) on the ALPHA-stable part, ALPHA = 0.
+ReductionOutput reduce_additive_impl(const char* routine, bool spa, Time time, const Mat& A,
+                                     const Mat& B, const Mat& C, const Mat& D, int order,
+                                     bool equilibrate) {
+  const int n = as_int(A.rows());
+  const int m = as_int(B.cols());
+  const int p = as_int(C.rows());
+  if (A.cols() != n || B.rows() != n || C.cols() != n || D.rows() != p || D.cols() != m) {
+    throw NumericError(std::string(routine) + ": inconsistent dimensions");
+  }
+  if (order < 0 || order > n) throw NumericError(std::string(routine) + ": order out of range");
+  Mat a = A, b = B, c = C, d = D;
+  if (b.size() == 0) b = Mat::Zero(std::max(n, 1), 1);
+  if (c.size() == 0) c = Mat::Zero(1, std::max(n, 1));
+  if (d.size() == 0) d = Mat::Zero(std::max(p, 1), std::max(m, 1));
+  const int lda = std::max(1, n), ldb = std::max(1, n), ldc = std::max(1, p),
+            ldd = std::max(1, p);
+  Vec hsv = Vec::Zero(std::max(n, 1));
+  // Documented minimum N(2N + max(N,M,P) + 5) + N(N+1)/2, with headroom for blocking.
+  const int ldwork =
+      std::max(1, n * (2 * n + std::max({n, m, p}) + 5) + (n * (n + 1)) / 2) + 64 * n + 64;
+  std::vector<double> dwork(static_cast<std::size_t>(ldwork));
+  std::vector<int> iwork(static_cast<std::size_t>(std::max(1, 2 * n)));
+  int nr = order, ns = 0, iwarn = 0, info = 0;
+  const double alpha = 0.0, tol1 = 0.0, tol2 = 0.0;
+  const char dico = dico_of(time), job = 'B', equil = equilibrate ? 'S' : 'N', ordsel = 'F';
+  if (spa) {
+    ab09nd_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, &alpha, a.data(), &lda, b.data(),
+            &ldb, c.data(), &ldc, d.data(), &ldd, &ns, hsv.data(), &tol1, &tol2, iwork.data(),
+            dwork.data(), &ldwork, &iwarn, &info, k1, k1, k1, k1);
+  } else {
+    ab09md_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, &alpha, a.data(), &lda, b.data(),
+            &ldb, c.data(), &ldc, &ns, hsv.data(), &tol1, iwork.data(), dwork.data(), &ldwork,
+            &iwarn, &info, k1, k1, k1, k1);
+  }
+  check_illegal(routine, info);
+  switch (info) {
+    case 0: break;
+    case 1: fail(routine, info, "the computation of the ordered real Schur form of A failed");
+    case 2:
+      fail(routine, info,
+           "the separation of the stable and unstable diagonal blocks failed (eigenvalues too "
+           "close to each other across the stability boundary)");
+    case 3: fail(routine, info, "the computation of the Hankel singular values failed");
+    default: fail(routine, info, "unknown INFO");
+  }
+  ReductionOutput out;
+  out.order = nr;
+  out.order_limited = iwarn == 1;
+  out.order_raised = iwarn == 2;
+  out.stable_order = ns;
+  out.unstable_order = n - ns;
+  out.A = a.topLeftCorner(nr, nr);
+  out.B = b.topLeftCorner(nr, m);
+  out.C = c.topLeftCorner(p, nr);
+  out.D = spa ? Mat(d.topLeftCorner(p, m)) : D;
+  out.hsv = hsv.head(ns);
+  return out;
+}
+
 }  // namespace
 
 ReductionOutput ab09ad(Time time, const Mat& A, const Mat& B, const Mat& C, const Mat& D,
@@ -237,6 +297,16 @@ ReductionOutput ab09ad(Time time, const Mat& A, const Mat& B, const Mat& C, cons
 ReductionOutput ab09bd(Time time, const Mat& A, const Mat& B, const Mat& C, const Mat& D,
                        int order, bool equilibrate) {
   return reduce_impl("AB09BD", true, time, A, B, C, D, order, equilibrate);
+}
+
+ReductionOutput ab09nd(Time time, const Mat& A, const Mat& B, const Mat& C, const Mat& D,
+                       int order, bool equilibrate) {
+  return reduce_additive_impl("AB09ND", true, time, A, B, C, D, order, equilibrate);
+}
+
+ReductionOutput ab09md(Time time, const Mat& A, const Mat& B, const Mat& C, const Mat& D,
+                       int order, bool equilibrate) {
+  return reduce_additive_impl("AB09MD", false, time, A, B, C, D, order, equilibrate);
 }
 
 NormOutput ab13dd(Time time, const Mat& A, const Mat& B, const Mat& C, const Mat& D,

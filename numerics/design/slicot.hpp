@@ -63,6 +63,19 @@ void ab09bd_(const char* dico, const char* job, const char* equil, const char* o
              const int* ldwork, int* iwarn, int* info, std::size_t, std::size_t, std::size_t,
              std::size_t);
 
+void ab09md_(const char* dico, const char* job, const char* equil, const char* ordsel,
+             const int* n, const int* m, const int* p, int* nr, const double* alpha, double* a,
+             const int* lda, double* b, const int* ldb, double* c, const int* ldc, int* ns,
+             double* hsv, const double* tol, int* iwork, double* dwork, const int* ldwork,
+             int* iwarn, int* info, std::size_t, std::size_t, std::size_t, std::size_t);
+
+void ab09nd_(const char* dico, const char* job, const char* equil, const char* ordsel,
+             const int* n, const int* m, const int* p, int* nr, const double* alpha, double* a,
+             const int* lda, double* b, const int* ldb, double* c, const int* ldc, double* d,
+             const int* ldd, int* ns, double* hsv, const double* tol1, const double* tol2,
+             int* iwork, double* dwork, const int* ldwork, int* iwarn, int* info, std::size_t,
+             std::size_t, std::size_t, std::size_t);
+
 void ab13dd_(const char* dico, const char* jobe, const char* equil, const char* jobd,
              const int* n, const int* m, const int* p, double* fpeak, double* a, const int* lda,
              double* e, const int* lde, double* b, const int* ldb, double* c, const int* ldc,
@@ -117,14 +130,20 @@ Mat sb03md(Time time, const Mat& A, const Mat& C, bool transpose_a);
 /// stable: the computed factor belongs to a perturbed A).
 Mat sb03od(Time time, const Mat& A, const Mat& B, bool transpose);
 
-/// AB09AD / AB09BD result: the reduced system and the Hankel singular values
-/// of the original one (decreasing).
+/// AB09AD / AB09BD / AB09MD / AB09ND result: the reduced system and the
+/// Hankel singular values of the original one (of its stable part for
+/// AB09MD/ND), decreasing.
 struct ReductionOutput {
   Mat A, B, C, D;
-  Vec hsv;
+  Vec hsv;            ///< AB09AD/BD: n values; AB09MD/ND: stable_order values
   int order = 0;      ///< order actually obtained (may be < requested if the
                       ///< system is not minimal, see `order_limited`)
   bool order_limited = false;  ///< IWARN = 1: requested order > minimal order
+  int unstable_order = 0;      ///< AB09MD/ND: poles with Re >= alpha, kept unreduced in the
+                               ///< leading unstable_order x unstable_order block of A (upper
+                               ///< real Schur form); the rest of A is the reduced stable part
+  int stable_order = 0;        ///< AB09MD/ND: NS, states of the stable part before reduction
+  bool order_raised = false;   ///< AB09MD/ND IWARN = 2: order < unstable_order, raised to it
 };
 
 /// AB09AD, square-root balance & truncate (JOB = 'B'), fixed order. A must be
@@ -138,6 +157,21 @@ ReductionOutput ab09ad(Time time, const Mat& A, const Mat& B, const Mat& C, cons
 /// order: matches the DC gain (continuous) of the original exactly.
 /// Same failure modes as ab09ad.
 ReductionOutput ab09bd(Time time, const Mat& A, const Mat& B, const Mat& C, const Mat& D,
+                       int order, bool equilibrate);
+
+/// AB09ND, square-root singular perturbation approximation of the stable
+/// part (JOB = 'B', fixed order, ALPHA = 0: Re lambda < -sqrt(eps) is
+/// stable): G = G_s + G_u additively, G_s reduced by SPA (its DC gain kept, so
+/// G(0) = Gr(0)), G_u kept exactly; Gr = G_sr + G_u. Bounds on the stable part:
+///   hsv(r_s) <= ||G - Gr||_inf <= 2 sum_{i > r_s} hsv(i),  r_s = order - unstable_order.
+/// Throws NumericError: ordered Schur form failed (1), stable/unstable blocks
+/// not separable, eigenvalues too close (2), HSV computation failed (3).
+ReductionOutput ab09nd(Time time, const Mat& A, const Mat& B, const Mat& C, const Mat& D,
+                       int order, bool equilibrate);
+
+/// AB09MD, square-root balanced truncation of the stable part, the unstable
+/// part kept (same decomposition and bounds as ab09nd; D passed through).
+ReductionOutput ab09md(Time time, const Mat& A, const Mat& B, const Mat& C, const Mat& D,
                        int order, bool equilibrate);
 
 /// AB13DD result: the L-infinity norm and where it is attained.
