@@ -149,6 +149,7 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
   const size_t nb = static_cast<size_t>(n_branches), ns = speeds_rpm.size();
   res.branches.resize(nb);
   std::vector<CVec> prev(nb);
+  std::vector<std::vector<CVec>> shapes(nb, std::vector<CVec>(ns));
   std::vector<std::vector<Whirl>> whirls(nb);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (size_t s = 0; s < ns; ++s) {
@@ -194,6 +195,7 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
       br.freq_hz.push_back(d.damped_freq_hz);
       br.zeta.push_back(d.zeta);
       prev[k] = d.shape;
+      shapes[k][s] = d.shape;
       if (w > 0) whirls[k].push_back(d.whirl);
     }
   }
@@ -218,6 +220,7 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
         c.speed_rpm = speeds_rpm[s - 1] + t * (speeds_rpm[s] - speeds_rpm[s - 1]);
         c.freq_hz = c.speed_rpm / 60.0;
         c.whirl = br.whirl;
+        c.shape = shapes[k][t < 0.5 ? s - 1 : s];
         res.critical_speeds.push_back(c);
       }
     }

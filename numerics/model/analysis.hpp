@@ -85,6 +85,7 @@ struct CriticalSpeed {
   double speed_rpm = 0;
   double freq_hz = 0;
   Whirl whirl = Whirl::kNone;
+  CVec shape;  ///< the branch's displacement shape at the tracked speed nearer the crossing
 };
 
 struct CampbellResult {

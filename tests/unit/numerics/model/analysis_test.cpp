@@ -529,6 +529,10 @@ TEST(CriticalSpeeds, OnlyResonantModesGiveCriticalSpeeds) {
   ASSERT_EQ(c.critical_speeds.size(), 2u);
   EXPECT_LT(rel(c.critical_speeds[0].speed_rpm, 3000.0 * std::sqrt(1 - 0.02 * 0.02)), 1e-9);
   EXPECT_LT(rel(c.critical_speeds[1].speed_rpm, 6000.0 * std::sqrt(1 - 0.69 * 0.69)), 1e-9);
+  // Each critical speed carries its mode's shape (the unit vectors above).
+  ASSERT_EQ(c.critical_speeds[0].shape.size(), 4);
+  EXPECT_EQ(c.critical_speeds[0].shape(1), cdouble(1.0));
+  EXPECT_EQ(c.critical_speeds[1].shape(3), cdouble(1.0));
   // Only the two resonant modes are tracked; the other branches stay empty.
   int tracked = 0;
   for (const auto& b : c.branches) tracked += std::isfinite(b.freq_hz.front()) ? 1 : 0;

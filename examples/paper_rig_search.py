@@ -1,0 +1,229 @@
+#!/usr/bin/env python3
+"""Seeded search for a paper-rig recalibration that shows the paper's Fig. 9 and Fig. 13 (issue 19).
+
+Free parameters (everything else is the paper-rig preset, so Table 1 -- the free-free frequencies,
+which the sensor positions and the PID do not touch -- stays exact):
+  - sensor offset of each AMB from its actuator centre, within +-40 mm (negative = outboard, towards
+    the shaft end nearer that AMB);
+  - the PID per AMB: kp, ki, kd and the derivative roll-off, drawn log-uniformly in the ranges below,
+    AMB 2's kp and kd as a ratio of AMB 1's (the coupling at z = 0 breaks the symmetry, so equal
+    gains need not give the closest bearing pair).
+
+Criteria, measured with the CLI exactly as a user would (`amb design-pid`, `amb campbell-cl`,
+`amb runup` with the designed PID file), in stages so the cheap checks reject first:
+  1. design-pid: the discrete loop with the delayed plant is stable, ISO 14839-3 zone A or B on every
+     channel;
+  2. campbell-cl (0-12,000 rpm, 121 speeds): three forward critical speeds below 10,000 rpm; the first in
+     3,000 +- 10 % rpm and a 1st bending mode (the mode's orbit at the disk larger than at either AMB
+     plane, `plane_amplitude`); the 2nd and 3rd within 10 % of each other;
+  3. runup (the default plan: 1e-5 kg m at the disk, to 10,000 rpm): two resonances; at the first the
+     disk's amplitude above both AMB planes', at the second the disk's the smallest.
+
+Phase 2 (--refine N): a (1+1) evolution strategy from the best phase-1 candidate, N seeded
+log-normal perturbations (10 % on gains, 3 mm on offsets, AMB 2 ratios widened to 0.5-2), minimising
+a penalty that is the sum of each criterion's violation (0 when all are met; `penalty` below).
+
+Usage: build/cli/amb must exist.
+  python3 examples/paper_rig_search.py --samples 400 --seed 19 --refine 120 --out /tmp/search.json
+Each candidate is written with all its numbers and the first criterion it misses; the best ones
+(most criteria met, then closest first critical to 3,000 rpm) are printed at the end.
+"""
+import argparse
+import json
+import math
+import os
+import random
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+AMB = os.path.join(ROOT, "build", "cli", "amb")
+
+RANGES = {  # log-uniform unless noted
+    "kp": (4.0e3, 2.0e4),          # A/m
+    "ki": (2.0e4, 2.0e5),          # A/(m s)
+    "kd": (2.0, 30.0),             # A s/m
+    "cutoff_hz": (800.0, 4000.0),  # derivative roll-off
+    "kp2_ratio": (0.7, 1.4),       # AMB 2 / AMB 1
+    "kd2_ratio": (0.7, 1.4),
+}
+MAX_OFFSET_M = 0.040
+
+
+def amb(args, request):
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+        json.dump(request, f)
+        path = f.name
+    try:
+        p = subprocess.run([AMB] + args + ["--request", path], capture_output=True, text=True)
+    finally:
+        os.unlink(path)
+    if p.returncode not in (0, 5):
+        raise RuntimeError(f"amb {' '.join(args)} failed ({p.returncode}): {p.stderr.strip()}")
+    return json.loads(p.stdout)
+
+
+def log_uniform(rng, lo, hi):
+    return math.exp(rng.uniform(math.log(lo), math.log(hi)))
+
+
+def draw(rng):
+    c = {k: log_uniform(rng, *v) for k, v in RANGES.items()}
+    c["offset1_m"] = rng.uniform(-MAX_OFFSET_M, MAX_OFFSET_M)
+    c["offset2_m"] = rng.uniform(-MAX_OFFSET_M, MAX_OFFSET_M)
+    return c
+
+
+def request_for(base_rotor, c):
+    rotor = json.loads(json.dumps(base_rotor))
+    a1, a2 = rotor["ambs"]
+    # Outboard = towards the nearer shaft end: AMB 1 sits near z = 0, AMB 2 near z = L.
+    a1["sensor_position_m"] = a1["actuator_position_m"] + c["offset1_m"]
+    a2["sensor_position_m"] = a2["actuator_position_m"] - c["offset2_m"]
+    pid1 = {"kp": c["kp"], "ki": c["ki"], "kd": c["kd"], "derivative_cutoff_hz": c["cutoff_hz"], "output_limit": 2.0}
+    pid2 = dict(pid1, kp=c["kp"] * c["kp2_ratio"], kd=c["kd"] * c["kd2_ratio"])
+    return {"rotor": rotor, "pid": [pid1, pid2]}
+
+
+def forward_criticals(camp):
+    return [s for s in camp["critical_speeds"] if s["whirl"] == "forward" and s["speed_rpm"] < 10000.0]
+
+
+def evaluate(base_rotor, c):
+    """Numbers of one candidate and the first criterion it misses (None: all met)."""
+    req = request_for(base_rotor, c)
+    out = {"params": c}
+    pid = amb(["design-pid"], req)
+    chk = pid["checks"]
+    out["stable"] = chk["stable"]
+    out["max_pole_modulus"] = chk["max_pole_modulus"]
+    out["sensitivity"] = [(s["peak"], s["freq_hz"], s["zone"]) for s in chk["sensitivity"]]
+    out["zone"] = chk["iso14839_zone"]
+    if not chk["stable"]:
+        return out, "PID unstable", 0
+    if chk["iso14839_zone"] not in ("A", "B"):
+        return out, f"PID zone {chk['iso14839_zone']}", 1
+    camp = amb(["campbell-cl"], req)["campbell"]
+    fwd = forward_criticals(camp)
+    out["forward_criticals"] = [(s["speed_rpm"], s.get("plane_amplitude")) for s in fwd]
+    if len(fwd) != 3:
+        return out, f"{len(fwd)} forward criticals below 10,000 rpm", 2
+    first, second, third = fwd
+    if abs(first["speed_rpm"] / 3000.0 - 1.0) > 0.10:
+        return out, f"1st critical at {first['speed_rpm']:.0f} rpm", 3
+    amb1, disk, amb2 = first["plane_amplitude"]
+    if not (disk > amb1 and disk > amb2):
+        return out, "1st critical is not the 1st bending (disk moves less than an AMB plane)", 4
+    if abs(third["speed_rpm"] / second["speed_rpm"] - 1.0) > 0.10:
+        return out, f"bearing pair {second['speed_rpm']:.0f} / {third['speed_rpm']:.0f} rpm more than 10 % apart", 5
+    run = amb(["runup"], {"rotor": req["rotor"], "controller": pid})
+    rows = {r["plane"]: r for r in run["table3"]["rows"]}
+    out["resonances_rpm"] = run["resonances_rpm"]
+    out["table3"] = run["table3"]["rows"]
+    if len(run["resonances_rpm"]) < 2 or rows["disk"]["second_um"] is None:
+        return out, f"run-up shows {len(run['resonances_rpm'])} resonance(s)", 6
+    if not (rows["disk"]["first_um"] > rows["amb1"]["first_um"] and rows["disk"]["first_um"] > rows["amb2"]["first_um"]):
+        return out, "disk does not move most at the 1st run-up peak", 7
+    if not (rows["disk"]["second_um"] < rows["amb1"]["second_um"] and rows["disk"]["second_um"] < rows["amb2"]["second_um"]):
+        return out, "disk does not move least at the 2nd run-up peak", 8
+    return out, None, 9
+
+
+def penalty(out, stage):
+    """Sum of the criteria's violations of an evaluated candidate (0: all met)."""
+    if "max_pole_modulus" not in out:
+        return 1e3
+    p = 0.0
+    if not out["stable"]:
+        return 100.0 + 1e3 * (out["max_pole_modulus"] - 1.0)
+    peak = max(s[0] for s in out["sensitivity"])
+    p += 10.0 * max(0.0, peak - 3.99)
+    fc = out.get("forward_criticals")
+    if fc is None:
+        return p + 50.0
+    if len(fc) != 3:
+        return p + 20.0 * abs(len(fc) - 3) + 10.0
+    (f1, a1), (f2, _), (f3, _) = fc
+    p += 10.0 * max(0.0, abs(f1 / 3000.0 - 1.0) - 0.09)
+    p += 10.0 * max(0.0, max(a1[0], a1[2]) - a1[1] + 0.02)
+    p += 10.0 * max(0.0, abs(f3 / f2 - 1.0) - 0.09)
+    if "table3" not in out:
+        return p + (5.0 if p == 0 else 0.0)
+    rows = {r["plane"]: r for r in out["table3"]}
+    if rows["disk"]["second_um"] is None:
+        return p + 3.0
+    d1, d2 = rows["disk"]["first_um"], rows["disk"]["second_um"]
+    p += max(0.0, max(rows["amb1"]["first_um"], rows["amb2"]["first_um"]) / d1 - 0.98)
+    p += max(0.0, d2 / min(rows["amb1"]["second_um"], rows["amb2"]["second_um"]) - 0.98)
+    return p
+
+
+def perturb(rng, c):
+    n = dict(c)
+    for k in ("kp", "ki", "kd", "cutoff_hz", "kp2_ratio", "kd2_ratio"):
+        n[k] = c[k] * math.exp(rng.gauss(0.0, 0.10))
+    n["kp2_ratio"] = min(max(n["kp2_ratio"], 0.5), 2.0)
+    n["kd2_ratio"] = min(max(n["kd2_ratio"], 0.5), 2.0)
+    for k in ("offset1_m", "offset2_m"):
+        n[k] = min(max(c[k] + rng.gauss(0.0, 0.003), -MAX_OFFSET_M), MAX_OFFSET_M)
+    return n
+
+
+def run_one(base_rotor, c):
+    try:
+        out, miss, stage = evaluate(base_rotor, c)
+    except RuntimeError as e:
+        out, miss, stage = {"params": c}, str(e), -1
+    out["misses"], out["criteria_met"] = miss, stage
+    out["penalty"] = penalty(out, stage)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--samples", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=19)
+    ap.add_argument("--out", default="paper_rig_search.json")
+    ap.add_argument("--refine", type=int, default=0)
+    args = ap.parse_args()
+    base_rotor = json.loads(subprocess.run([AMB, "preset", "--preset", "paper-rig"], capture_output=True,
+                                           text=True, check=True).stdout)
+    rng = random.Random(args.seed)
+    results, refined = [], []
+
+    def save():
+        with open(args.out, "w") as f:
+            json.dump({"seed": args.seed, "samples": args.samples, "ranges": RANGES, "max_offset_m": MAX_OFFSET_M,
+                       "results": results, "refined": refined}, f, indent=1)
+
+    for i in range(args.samples):
+        out = run_one(base_rotor, draw(rng))
+        results.append(out)
+        print(f"{i:4d} stage {out['criteria_met']} pen {out['penalty']:.3f} {out['misses'] or 'ALL MET'}",
+              file=sys.stderr, flush=True)
+        save()
+    if args.refine > 0 and results:
+        best = min(results, key=lambda r: r["penalty"])
+        for i in range(args.refine):
+            if best["penalty"] == 0.0:
+                break
+            out = run_one(base_rotor, perturb(rng, best["params"]))
+            refined.append(out)
+            if out["penalty"] < best["penalty"]:
+                best = out
+            print(f"refine {i:4d} pen {out['penalty']:.3f} best {best['penalty']:.3f} {out['misses'] or 'ALL MET'}",
+                  file=sys.stderr, flush=True)
+            save()
+        results.extend(refined)
+
+    def first_rpm(r):
+        fc = r.get("forward_criticals") or [(1e9, None)]
+        return abs(fc[0][0] - 3000.0)
+
+    best = sorted(results, key=lambda r: (r["penalty"], -r["criteria_met"], first_rpm(r)))[:5]
+    print(json.dumps(best, indent=1))
+
+
+if __name__ == "__main__":
+    main()
