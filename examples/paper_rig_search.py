@@ -23,6 +23,8 @@ Phase 2 (--refine N): a (1+1) evolution strategy from the best phase-1 candidate
 log-normal perturbations (10 % on gains, 3 mm on offsets, AMB 2 ratios widened to 0.5-2), minimising
 a penalty that is the sum of each criterion's violation (0 when all are met; `penalty` below).
 
+--start '{"kp": ...}' starts phase 2 from the given parameters instead (with --samples 0: phase 2 only).
+
 Usage: build/cli/amb must exist.
   python3 examples/paper_rig_search.py --samples 400 --seed 19 --refine 120 --out /tmp/search.json
 Each candidate is written with all its numbers and the first criterion it misses; the best ones
@@ -120,6 +122,13 @@ def evaluate(base_rotor, c):
     run = amb(["runup"], {"rotor": req["rotor"], "controller": pid})
     rows = {r["plane"]: r for r in run["table3"]["rows"]}
     out["resonances_rpm"] = run["resonances_rpm"]
+    total = [sum(v) for v in zip(*(run["planes"][k]["amp_um"] for k in ("amb1", "disk", "amb2")))]
+    i1 = max(range(len(total)), key=lambda i: total[i] if run["speeds_rpm"][i] < 4500.0 else -1.0)
+    lowest, ratio = total[i1], 0.0
+    for v in total[i1:]:  # highest rise above the lowest point before it
+        lowest = min(lowest, v)
+        ratio = max(ratio, v / lowest if lowest > 0 else 0.0)
+    out["second_hump_ratio"] = ratio
     out["table3"] = run["table3"]["rows"]
     if len(run["resonances_rpm"]) < 2 or rows["disk"]["second_um"] is None:
         return out, f"run-up shows {len(run['resonances_rpm'])} resonance(s)", 6
@@ -152,7 +161,12 @@ def penalty(out, stage):
         return p + (5.0 if p == 0 else 0.0)
     rows = {r["plane"]: r for r in out["table3"]}
     if rows["disk"]["second_um"] is None:
-        return p + 3.0
+        # How far the summed run-up curve is from a second peak: the highest
+        # point after the valley that follows the 1st resonance, over that
+        # valley. The run-up counts a peak when it stands 30 % of its height
+        # above the valley (RunupConfig::min_prominence), a ratio of 1/0.7 =
+        # 1.43; 1.45 asked for margin.
+        return p + 1.0 + max(0.0, 1.45 - out.get("second_hump_ratio", 0.0))
     d1, d2 = rows["disk"]["first_um"], rows["disk"]["second_um"]
     p += max(0.0, max(rows["amb1"]["first_um"], rows["amb2"]["first_um"]) / d1 - 0.98)
     p += max(0.0, d2 / min(rows["amb1"]["second_um"], rows["amb2"]["second_um"]) - 0.98)
@@ -186,6 +200,7 @@ def main():
     ap.add_argument("--seed", type=int, default=19)
     ap.add_argument("--out", default="paper_rig_search.json")
     ap.add_argument("--refine", type=int, default=0)
+    ap.add_argument("--start", help="JSON params to start the refinement from instead of the best sample")
     args = ap.parse_args()
     base_rotor = json.loads(subprocess.run([AMB, "preset", "--preset", "paper-rig"], capture_output=True,
                                            text=True, check=True).stdout)
@@ -203,8 +218,12 @@ def main():
         print(f"{i:4d} stage {out['criteria_met']} pen {out['penalty']:.3f} {out['misses'] or 'ALL MET'}",
               file=sys.stderr, flush=True)
         save()
-    if args.refine > 0 and results:
-        best = min(results, key=lambda r: r["penalty"])
+    if args.refine > 0 and (results or args.start):
+        if args.start:
+            best = run_one(base_rotor, json.loads(args.start))
+            refined.append(best)
+        else:
+            best = min(results, key=lambda r: r["penalty"])
         for i in range(args.refine):
             if best["penalty"] == 0.0:
                 break
