@@ -242,6 +242,36 @@ DiscreteStateSpace controller_realization(const ControllerFile& c, Eigen::Index 
   return *pid;
 }
 
+namespace {
+
+// The closed-loop Campbell diagram (paper Fig. 9), with the plane amplitudes
+// of each critical speed's mode.
+json campbell_cl(const json& req) {
+  const RotorCase rc = rotor_case(req);
+  json sreq = json::object();
+  if (req.contains("speed_range")) sreq["speed_range"] = req.at("speed_range");
+  const auto speeds = request_speeds(sreq);
+  const auto camp = rotor::closed_loop_campbell(rc.model, rc.loop, rc.pid, speeds, req.value("branches", 8));
+  json cj = to_json(camp);
+  // Which plane moves most in each critical speed's mode: the orbit's major
+  // semi-axis at the monitored planes, relative to the largest of them.
+  const auto& mon = rc.model.monitor_nodes;
+  for (size_t i = 0; i < camp.critical_speeds.size(); ++i) {
+    const CVec& q = camp.critical_speeds[i].shape;
+    if (q.size() != rc.model.n_dof()) continue;
+    std::vector<double> a;
+    for (int n : mon) a.push_back(model::orbit(q(rc.model.dof_x(n)), q(rc.model.dof_y(n))).major_m);
+    const double amax = a.empty() ? 0.0 : *std::max_element(a.begin(), a.end());
+    for (double& v : a) v = amax > 0 ? v / amax : 0.0;
+    cj["critical_speeds"][i]["plane_amplitude"] = a;
+  }
+  cj["monitor_planes_m"] = json::array();
+  for (int n : mon) cj["monitor_planes_m"].push_back(rc.model.node_z_m[static_cast<size_t>(n)]);
+  return {{"pid", pid_json(rc.pid)}, {"loop", loop_json(rc.loop)}, {"campbell", cj}};
+}
+
+}  // namespace
+
 json run_design_command(const std::string& cmd, const json& req) {
   validate_schema("design_request", req);
   if (cmd == "design-pid") {
@@ -257,29 +287,7 @@ json run_design_command(const std::string& cmd, const json& req) {
     c.checks = to_json(check);
     return to_json(c);
   }
-  if (cmd == "campbell-cl") {
-    const RotorCase rc = rotor_case(req);
-    json sreq = json::object();
-    if (req.contains("speed_range")) sreq["speed_range"] = req.at("speed_range");
-    const auto speeds = request_speeds(sreq);
-    const auto camp = rotor::closed_loop_campbell(rc.model, rc.loop, rc.pid, speeds, req.value("branches", 8));
-    json cj = to_json(camp);
-    // Which plane moves most in each critical speed's mode: the orbit's major
-    // semi-axis at the monitored planes, relative to the largest of them.
-    const auto& mon = rc.model.monitor_nodes;
-    for (size_t i = 0; i < camp.critical_speeds.size(); ++i) {
-      const CVec& q = camp.critical_speeds[i].shape;
-      if (q.size() != rc.model.n_dof()) continue;
-      std::vector<double> a;
-      for (int n : mon) a.push_back(model::orbit(q(rc.model.dof_x(n)), q(rc.model.dof_y(n))).major_m);
-      const double amax = a.empty() ? 0.0 : *std::max_element(a.begin(), a.end());
-      for (double& v : a) v = amax > 0 ? v / amax : 0.0;
-      cj["critical_speeds"][i]["plane_amplitude"] = a;
-    }
-    cj["monitor_planes_m"] = json::array();
-    for (int n : mon) cj["monitor_planes_m"].push_back(rc.model.node_z_m[static_cast<size_t>(n)]);
-    return {{"pid", pid_json(rc.pid)}, {"loop", loop_json(rc.loop)}, {"campbell", cj}};
-  }
+  if (cmd == "campbell-cl") return campbell_cl(req);
   if (cmd == "design-lqg") {
     if (req.contains("plant")) {
       // Generic: any stable continuous plant.
