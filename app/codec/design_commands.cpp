@@ -1,5 +1,6 @@
 #include "app/codec/design_commands.hpp"
 
+#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -165,6 +166,35 @@ json to_json(const LoopCheck& c) {
   return j;
 }
 
+namespace {
+
+// Whether a designed PID+LQG may be handed on: the reduced controller in the
+// loop with the delayed plant must be stable and in ISO 14839-3 zone C or
+// better (the bar for both LQGs). The reason names the failing check.
+json lqg_verdict(const LoopCheck& c) {
+  char worst = 'A';
+  const SensitivityPeak* worst_peak = nullptr;
+  for (const auto& s : c.sensitivity)
+    if (!worst_peak || s.peak > worst_peak->peak) {
+      worst_peak = &s;
+      worst = std::max(worst, s.zone);
+    }
+  std::string reason;
+  if (!c.stability.stable) {
+    reason = "the reduced loop is unstable: max pole modulus " + std::to_string(c.stability.max_modulus) + ", " +
+             std::to_string(c.stability.unstable_poles.size()) + " poles on or outside the unit circle";
+  } else if (worst == 'D' && worst_peak) {
+    reason = "the reduced loop is in ISO 14839-3 zone D: sensitivity " + std::to_string(worst_peak->peak) +
+             " at " + std::to_string(worst_peak->freq_rad_s / (2 * kPi)) + " Hz on channel " +
+             std::to_string(worst_peak->channel);
+  }
+  json v = {{"accepted", reason.empty()}};
+  if (!reason.empty()) v["reason"] = reason;
+  return v;
+}
+
+}  // namespace
+
 ControllerFile controller_from_json(const json& j, const std::string& prefix) {
   validate_schema("controller", j, prefix);
   ControllerFile c;
@@ -212,6 +242,36 @@ DiscreteStateSpace controller_realization(const ControllerFile& c, Eigen::Index 
   return *pid;
 }
 
+namespace {
+
+// The closed-loop Campbell diagram (paper Fig. 9), with the plane amplitudes
+// of each critical speed's mode.
+json campbell_cl(const json& req) {
+  const RotorCase rc = rotor_case(req);
+  json sreq = json::object();
+  if (req.contains("speed_range")) sreq["speed_range"] = req.at("speed_range");
+  const auto speeds = request_speeds(sreq);
+  const auto camp = rotor::closed_loop_campbell(rc.model, rc.loop, rc.pid, speeds, req.value("branches", 8));
+  json cj = to_json(camp);
+  // Which plane moves most in each critical speed's mode: the orbit's major
+  // semi-axis at the monitored planes, relative to the largest of them.
+  const auto& mon = rc.model.monitor_nodes;
+  for (size_t i = 0; i < camp.critical_speeds.size(); ++i) {
+    const CVec& q = camp.critical_speeds[i].shape;
+    if (q.size() != rc.model.n_dof()) continue;
+    std::vector<double> a;
+    for (int n : mon) a.push_back(model::orbit(q(rc.model.dof_x(n)), q(rc.model.dof_y(n))).major_m);
+    const double amax = a.empty() ? 0.0 : *std::max_element(a.begin(), a.end());
+    for (double& v : a) v = amax > 0 ? v / amax : 0.0;
+    cj["critical_speeds"][i]["plane_amplitude"] = a;
+  }
+  cj["monitor_planes_m"] = json::array();
+  for (int n : mon) cj["monitor_planes_m"].push_back(rc.model.node_z_m[static_cast<size_t>(n)]);
+  return {{"pid", pid_json(rc.pid)}, {"loop", loop_json(rc.loop)}, {"campbell", cj}};
+}
+
+}  // namespace
+
 json run_design_command(const std::string& cmd, const json& req) {
   validate_schema("design_request", req);
   if (cmd == "design-pid") {
@@ -227,14 +287,7 @@ json run_design_command(const std::string& cmd, const json& req) {
     c.checks = to_json(check);
     return to_json(c);
   }
-  if (cmd == "campbell-cl") {
-    const RotorCase rc = rotor_case(req);
-    json sreq = json::object();
-    if (req.contains("speed_range")) sreq["speed_range"] = req.at("speed_range");
-    const auto speeds = request_speeds(sreq);
-    const auto camp = rotor::closed_loop_campbell(rc.model, rc.loop, rc.pid, speeds, req.value("branches", 8));
-    return {{"pid", pid_json(rc.pid)}, {"loop", loop_json(rc.loop)}, {"campbell", to_json(camp)}};
-  }
+  if (cmd == "campbell-cl") return campbell_cl(req);
   if (cmd == "design-lqg") {
     if (req.contains("plant")) {
       // Generic: any stable continuous plant.
@@ -264,7 +317,8 @@ json run_design_command(const std::string& cmd, const json& req) {
                   {"error_bound", r.error_bound}, {"hinf_error", r.hinf_error},
                   {"lqr_residual", r.lqr_residual}, {"kalman_residual", r.kalman_residual},
                   {"regulator_poles", cplx(r.regulator_poles)}, {"estimator_poles", cplx(r.estimator_poles)},
-                  {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()}};
+                  {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()},
+                  {"controller_unstable_poles", r.controller_unstable_poles}};
       const auto dplant = c2d_zoh(plant, spec.ts_s);
       c.plant_hash = plant_hash(dplant);
       // The plant is stable on its own: the LQG closes a loop around it.
@@ -302,7 +356,8 @@ json run_design_command(const std::string& cmd, const json& req) {
                 {"full_order", d.lqg.controller_full.n_states()}, {"reduced_order", d.lqg.controller_reduced.n_states()},
                 {"hsv_plant", vec(d.lqg.hsv_plant)}, {"hsv_controller", vec(d.lqg.hsv_controller)},
                 {"error_bound", d.lqg.error_bound}, {"hinf_error", d.lqg.hinf_error},
-                {"lqr_residual", d.lqg.lqr_residual}, {"kalman_residual", d.lqg.kalman_residual}};
+                {"lqr_residual", d.lqg.lqr_residual}, {"kalman_residual", d.lqg.kalman_residual},
+                {"controller_unstable_poles", d.lqg.controller_unstable_poles}, {"verdict", lqg_verdict(d.check)}};
     c.plant_hash = plant_hash(rc.plant.discrete);
     c.checks = to_json(d.check);
     return to_json(c);

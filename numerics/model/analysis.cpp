@@ -19,8 +19,11 @@ const char* to_string(Whirl w) {
   return "none";
 }
 
-namespace {
+bool is_resonant(const DampedMode& d) {
+  return d.eigenvalue.imag() > 0 && d.zeta < kResonantZetaLimit;
+}
 
+namespace {
 
 Whirl classify(const FemModel& m, const CVec& shape) {
   double num = 0, den = 0;
@@ -146,6 +149,7 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
   const size_t nb = static_cast<size_t>(n_branches), ns = speeds_rpm.size();
   res.branches.resize(nb);
   std::vector<CVec> prev(nb);
+  std::vector<std::vector<CVec>> shapes(nb, std::vector<CVec>(ns));
   std::vector<std::vector<Whirl>> whirls(nb);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (size_t s = 0; s < ns; ++s) {
@@ -162,7 +166,7 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
     });
     std::vector<DampedMode> osc;
     for (auto& d : all)
-      if (d.eigenvalue.imag() > 0 && osc.size() < nb + 4) osc.push_back(std::move(d));
+      if (is_resonant(d) && osc.size() < nb + 4) osc.push_back(std::move(d));
     std::vector<int> assign(nb, -1);
     if (s == 0) {
       for (size_t k = 0; k < nb && k < osc.size(); ++k) assign[k] = static_cast<int>(k);
@@ -191,6 +195,7 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
       br.freq_hz.push_back(d.damped_freq_hz);
       br.zeta.push_back(d.zeta);
       prev[k] = d.shape;
+      shapes[k][s] = d.shape;
       if (w > 0) whirls[k].push_back(d.whirl);
     }
   }
@@ -215,6 +220,7 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
         c.speed_rpm = speeds_rpm[s - 1] + t * (speeds_rpm[s] - speeds_rpm[s - 1]);
         c.freq_hz = c.speed_rpm / 60.0;
         c.whirl = br.whirl;
+        c.shape = shapes[k][t < 0.5 ? s - 1 : s];
         res.critical_speeds.push_back(c);
       }
     }
