@@ -29,24 +29,24 @@ RunKind json_kind(std::string name, std::string schema, bool needs_rig, std::str
   return k;
 }
 
-RunKind design_kind(const std::string& name, const std::string& summary) {
-  return json_kind(name, "design_request", false, summary, [name](const json& req, const RunContext& ctx) {
+/// A one-shot command (design-*, check, modes, ...): progress 0 then 1.
+RunKind command_kind(const std::string& name, const std::string& schema, const std::string& summary,
+                     json (*command)(const std::string&, const json&)) {
+  return json_kind(name, schema, false, summary, [name, command](const json& req, const RunContext& ctx) {
     ctx.check_abort();
     ctx.report(0, 1);
-    json out = run_design_command(name, req);
+    json out = command(name, req);
     ctx.report(1, 1);
     return out;
   });
 }
 
+RunKind design_kind(const std::string& name, const std::string& summary) {
+  return command_kind(name, "design_request", summary, run_design_command);
+}
+
 RunKind model_kind(const std::string& name, const std::string& summary) {
-  return json_kind(name, "model_request", false, summary, [name](const json& req, const RunContext& ctx) {
-    ctx.check_abort();
-    ctx.report(0, 1);
-    json out = run_model_command(name, req);
-    ctx.report(1, 1);
-    return out;
-  });
+  return command_kind(name, "model_request", summary, run_model_command);
 }
 
 std::vector<RunKind> make_kinds() {

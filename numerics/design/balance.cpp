@@ -95,6 +95,23 @@ std::pair<double, double> hinf_norm(const DiscreteStateSpace& sys) {
   return {r.norm, sys.ts_s > 0 ? r.peak_freq_rad / sys.ts_s : r.peak_freq_rad};
 }
 
+namespace {
+/// The reduced system as a ReductionResult: its matrices, the full system's
+/// channel names, and the Hankel singular values.
+template <class Reduced>
+ReductionResult reduced_result(const StateSpace& sys, const Reduced& red) {
+  ReductionResult out;
+  out.sys.A = red.A;
+  out.sys.B = red.B;
+  out.sys.C = red.C;
+  out.sys.D = red.D;
+  out.sys.input_names = sys.input_names;
+  out.sys.output_names = sys.output_names;
+  out.hsv = red.hsv;
+  return out;
+}
+}  // namespace
+
 ReductionResult reduce(const StateSpace& sys, Eigen::Index order, ReductionMethod method) {
   check_sys(sys);
   const auto n = sys.A.rows();
@@ -105,14 +122,7 @@ ReductionResult reduce(const StateSpace& sys, Eigen::Index order, ReductionMetho
                                         /*equilibrate=*/true)
                        : slicot::ab09ad(slicot::Time::kContinuous, sys.A, sys.B, sys.C, sys.D, ord,
                                         /*equilibrate=*/true);
-  ReductionResult out;
-  out.sys.A = red.A;
-  out.sys.B = red.B;
-  out.sys.C = red.C;
-  out.sys.D = red.D;
-  out.sys.input_names = sys.input_names;
-  out.sys.output_names = sys.output_names;
-  out.hsv = red.hsv;
+  ReductionResult out = reduced_result(sys, red);
   out.error_bound = 2.0 * red.hsv.tail(n - red.order).sum();
   const auto h = hinf_difference(sys.A, sys.B, sys.C, sys.D, red.A, red.B, red.C, red.D);
   out.hinf_error = h.first;
@@ -133,14 +143,7 @@ ReductionResult reduce_stable_part(const StateSpace& sys, Eigen::Index order, Re
   if (red.order_raised)
     throw ConfigError("/order", "the system has " + std::to_string(red.unstable_order) +
                                     " unstable poles, which are kept: the order must be at least that");
-  ReductionResult out;
-  out.sys.A = red.A;
-  out.sys.B = red.B;
-  out.sys.C = red.C;
-  out.sys.D = red.D;
-  out.sys.input_names = sys.input_names;
-  out.sys.output_names = sys.output_names;
-  out.hsv = red.hsv;
+  ReductionResult out = reduced_result(sys, red);
   out.unstable_order = red.unstable_order;
   const auto nu = red.unstable_order, nsr = red.order - nu;
   out.error_bound = 2.0 * red.hsv.tail(red.stable_order - nsr).sum();

@@ -173,26 +173,51 @@ Mat sb03od(Time time, const Mat& A, const Mat& B, bool transpose) {
 
 namespace {
 
-ReductionOutput reduce_impl(const char* routine, bool spa, Time time, const Mat& A, const Mat& B,
-                            const Mat& C, const Mat& D, int order, bool equilibrate) {
-  const int n = as_int(A.rows());
-  const int m = as_int(B.cols());
-  const int p = as_int(C.rows());
+// The common part of the AB09 reductions: dimensions checked, the matrices
+// copied (and padded where SLICOT wants at least one row or column), the
+// leading dimensions, and the workspace: the documented minimum
+// N(2N + max(N,M,P) + 5) + N(N+1)/2, with headroom for blocking.
+struct ReductionWork {
+  int n = 0, m = 0, p = 0, lda = 1, ldb = 1, ldc = 1, ldd = 1, ldwork = 1;
+  Mat a, b, c, d;
+  Vec hsv;
+  std::vector<double> dwork;
+  std::vector<int> iwork;
+};
+
+ReductionWork reduction_work(const char* routine, const Mat& A, const Mat& B, const Mat& C, const Mat& D,
+                             int order) {
+  ReductionWork w;
+  const int n = w.n = as_int(A.rows());
+  const int m = w.m = as_int(B.cols());
+  const int p = w.p = as_int(C.rows());
   if (A.cols() != n || B.rows() != n || C.cols() != n || D.rows() != p || D.cols() != m) {
     throw NumericError(std::string(routine) + ": inconsistent dimensions");
   }
   if (order < 0 || order > n) throw NumericError(std::string(routine) + ": order out of range");
-  Mat a = A, b = B, c = C, d = D;
-  if (b.size() == 0) b = Mat::Zero(std::max(n, 1), 1);
-  if (c.size() == 0) c = Mat::Zero(1, std::max(n, 1));
-  if (d.size() == 0) d = Mat::Zero(std::max(p, 1), std::max(m, 1));
-  const int lda = std::max(1, n), ldb = std::max(1, n), ldc = std::max(1, p),
-            ldd = std::max(1, p);
-  Vec hsv = Vec::Zero(std::max(n, 1));
-  const int ldwork =
-      std::max(1, n * (2 * n + std::max({n, m, p}) + 5) + (n * (n + 1)) / 2) + 64 * n + 64;
-  std::vector<double> dwork(static_cast<std::size_t>(ldwork));
-  std::vector<int> iwork(static_cast<std::size_t>(std::max(1, 2 * n)));
+  w.a = A;
+  w.b = B.size() == 0 ? Mat(Mat::Zero(std::max(n, 1), 1)) : B;
+  w.c = C.size() == 0 ? Mat(Mat::Zero(1, std::max(n, 1))) : C;
+  w.d = D.size() == 0 ? Mat(Mat::Zero(std::max(p, 1), std::max(m, 1))) : D;
+  w.lda = std::max(1, n);
+  w.ldb = std::max(1, n);
+  w.ldc = std::max(1, p);
+  w.ldd = std::max(1, p);
+  w.hsv = Vec::Zero(std::max(n, 1));
+  w.ldwork = std::max(1, n * (2 * n + std::max({n, m, p}) + 5) + (n * (n + 1)) / 2) + 64 * n + 64;
+  w.dwork.assign(static_cast<std::size_t>(w.ldwork), 0.0);
+  w.iwork.assign(static_cast<std::size_t>(std::max(1, 2 * n)), 0);
+  return w;
+}
+
+ReductionOutput reduce_impl(const char* routine, bool spa, Time time, const Mat& A, const Mat& B,
+                            const Mat& C, const Mat& D, int order, bool equilibrate) {
+  ReductionWork w = reduction_work(routine, A, B, C, D, order);
+  const int n = w.n, m = w.m, p = w.p, lda = w.lda, ldb = w.ldb, ldc = w.ldc, ldd = w.ldd, ldwork = w.ldwork;
+  Mat &a = w.a, &b = w.b, &c = w.c, &d = w.d;
+  Vec& hsv = w.hsv;
+  std::vector<double>& dwork = w.dwork;
+  std::vector<int>& iwork = w.iwork;
   int nr = order, iwarn = 0, info = 0;
   const double tol1 = 0.0, tol2 = 0.0;
   const char dico = dico_of(time), job = 'B', equil = equilibrate ? 'S' : 'N', ordsel = 'F';
@@ -231,25 +256,12 @@ ReductionOutput reduce_impl(const char* routine, bool spa, Time time, const Mat&
 ReductionOutput reduce_additive_impl(const char* routine, bool spa, Time time, const Mat& A,
                                      const Mat& B, const Mat& C, const Mat& D, int order,
                                      bool equilibrate) {
-  const int n = as_int(A.rows());
-  const int m = as_int(B.cols());
-  const int p = as_int(C.rows());
-  if (A.cols() != n || B.rows() != n || C.cols() != n || D.rows() != p || D.cols() != m) {
-    throw NumericError(std::string(routine) + ": inconsistent dimensions");
-  }
-  if (order < 0 || order > n) throw NumericError(std::string(routine) + ": order out of range");
-  Mat a = A, b = B, c = C, d = D;
-  if (b.size() == 0) b = Mat::Zero(std::max(n, 1), 1);
-  if (c.size() == 0) c = Mat::Zero(1, std::max(n, 1));
-  if (d.size() == 0) d = Mat::Zero(std::max(p, 1), std::max(m, 1));
-  const int lda = std::max(1, n), ldb = std::max(1, n), ldc = std::max(1, p),
-            ldd = std::max(1, p);
-  Vec hsv = Vec::Zero(std::max(n, 1));
-  // Documented minimum N(2N + max(N,M,P) + 5) + N(N+1)/2, with headroom for blocking.
-  const int ldwork =
-      std::max(1, n * (2 * n + std::max({n, m, p}) + 5) + (n * (n + 1)) / 2) + 64 * n + 64;
-  std::vector<double> dwork(static_cast<std::size_t>(ldwork));
-  std::vector<int> iwork(static_cast<std::size_t>(std::max(1, 2 * n)));
+  ReductionWork w = reduction_work(routine, A, B, C, D, order);
+  const int n = w.n, m = w.m, p = w.p, lda = w.lda, ldb = w.ldb, ldc = w.ldc, ldd = w.ldd, ldwork = w.ldwork;
+  Mat &a = w.a, &b = w.b, &c = w.c, &d = w.d;
+  Vec& hsv = w.hsv;
+  std::vector<double>& dwork = w.dwork;
+  std::vector<int>& iwork = w.iwork;
   int nr = order, ns = 0, iwarn = 0, info = 0;
   const double alpha = 0.0, tol1 = 0.0, tol2 = 0.0;
   const char dico = dico_of(time), job = 'B', equil = equilibrate ? 'S' : 'N', ordsel = 'F';
