@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cmath>
 #include <memory>
+#include <utility>
 
 #include "daemon/stream/hub.hpp"
 #include "rt/core/types.hpp"
@@ -20,7 +21,10 @@ namespace amb::daemon {
 
 class FaultWatch final : public StreamSink {
  public:
-  FaultWatch(bool rig_in_fault_now, std::atomic<bool>& stop_run) : armed_(!rig_in_fault_now), stop_run_(stop_run) {
+  /// `stop_run` is shared with the run: the hub may still hold the watch for
+  /// a moment after the run let it go.
+  FaultWatch(bool rig_in_fault_now, std::shared_ptr<std::atomic<bool>> stop_run)
+      : armed_(!rig_in_fault_now), stop_run_(std::move(stop_run)) {
     telemetry_hz = kRateHz;
   }
 
@@ -33,7 +37,7 @@ class FaultWatch final : public StreamSink {
     if (!armed_ || tripped_.load(std::memory_order_relaxed)) return;
     speed_rpm_.store(s.speed_rad_s * 60.0 / (2 * kPi), std::memory_order_relaxed);
     tripped_.store(true, std::memory_order_release);
-    stop_run_.store(true);
+    stop_run_->store(true);
   }
   void on_event(const std::shared_ptr<const nlohmann::json>&) override {}
 
@@ -48,7 +52,7 @@ class FaultWatch final : public StreamSink {
 
  private:
   std::atomic<bool> armed_;
-  std::atomic<bool>& stop_run_;
+  std::shared_ptr<std::atomic<bool>> stop_run_;
   std::atomic<bool> tripped_{false};
   std::atomic<double> speed_rpm_{0.0};
 };

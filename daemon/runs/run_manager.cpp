@@ -185,7 +185,7 @@ void RunManager::leave_queue(Active& run) {
 void RunManager::execute(const std::shared_ptr<Active>& run) {
   if (!run->abort && !run->finalized) {
     try {
-      run_function(*run);
+      run_function(run);
     } catch (const codec::RunAborted&) {
       const auto fault = rig_fault_error(*run);
       finalize(*run, fault ? "failed" : "aborted", std::nullopt, fault ? *fault : json{{"detail", "aborted"}});
@@ -205,7 +205,8 @@ void RunManager::execute(const std::shared_ptr<Active>& run) {
   active_.erase(run->id);
 }
 
-void RunManager::run_function(Active& run) {
+void RunManager::run_function(const std::shared_ptr<Active>& shared) {
+  Active& run = *shared;
   run.started = Clock::now();
   run.running = true;
   store_.set_run_started(run.id);
@@ -216,7 +217,9 @@ void RunManager::run_function(Active& run) {
   ctx.point = [this, r = &run](const json& row) { on_point(*r, row); };
   ctx.abort = &run.abort;
   if (run.owns_rig && rig_ != nullptr) {
-    run.fault_watch = std::make_shared<FaultWatch>(rig_->lifecycle() == "fault", run.abort);
+    // The watch's flag is the run's abort flag, and keeps the run alive (aliasing).
+    run.fault_watch = std::make_shared<FaultWatch>(rig_->lifecycle() == "fault",
+                                                   std::shared_ptr<std::atomic<bool>>(shared, &run.abort));
     hub_.add(run.fault_watch);
   }
   // A live campaign drives the daemon's own loop (tap + commands) for as

@@ -180,7 +180,7 @@ class RunManager {
   [[nodiscard]] int retry_after_s() const;  // mutex_ held
 
   void execute(const std::shared_ptr<Active>& run);
-  void run_function(Active& run);
+  void run_function(const std::shared_ptr<Active>& run);
   /// The error of a rig-owning run the rig faulted under, if it did.
   std::optional<nlohmann::json> rig_fault_error(const Active& run) const;
   void leave_queue(Active& run);

@@ -221,11 +221,12 @@ TEST(Router, LiveRigRunsAreOneAtATimeRecordKeepsSamplesAndAbortWorks) {
   const auto id = json::parse(a.body).at("id").get<std::int64_t>();
   auto b = d.call("POST", "/api/v1/runs", R"({"kind":"frf","params":{"live":true,"frequencies_hz":[20]}})");
   EXPECT_EQ(b.status, 409);
-  auto private_rig = d.call("POST", "/api/v1/runs", R"({"kind":"rig","params":{"seconds":0.1}})");
-  EXPECT_EQ(private_rig.status, 202) << private_rig.body;
   EXPECT_EQ(d.call("POST", "/api/v1/rig/commands", R"({"command":"levitate"})").status, 409);
   EXPECT_EQ(d.call_json("GET", "/api/v1/rig").at("run_id"), id);
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  // Started after the record's first 400 ms, so that its simulation does not compete with the samples counted below.
+  auto private_rig = d.call("POST", "/api/v1/runs", R"({"kind":"rig","params":{"seconds":0.1}})");
+  EXPECT_EQ(private_rig.status, 202) << private_rig.body;
   auto ab = d.call("POST", "/api/v1/runs/" + std::to_string(id) + "/abort");
   EXPECT_EQ(ab.status, 202);
   EXPECT_EQ(json::parse(ab.body).at("state"), "aborted");
