@@ -137,13 +137,26 @@ std::optional<Response> refuse_cross_site(const Request& req, const EdgePolicy& 
                             "", {{"host", shown_host(*host)}});
   }
   const auto it = req.headers.find("origin");
-  if (it != req.headers.end() && !origin_allowed(it->second, *host, policy)) {
+  if (it != req.headers.end()) {
+    if (origin_allowed(it->second, *host, policy)) return std::nullopt;
     return problem_response(403, "Cross-origin request refused",
                             "requests from pages of origin '" + it->second + "' are refused: only the daemon's own "
                             "origin (port " + std::to_string(policy.port) + ") and origins given with "
                             "--allow-origin may act on the rig",
                             "", {{"origin", it->second}});
   }
+  // No Origin: a program, a navigation, or a page's <img>/<script> GET.
+  // Browsers say which in the fetch metadata; only a navigation may come
+  // from another site (a link to the dashboard), not a subresource that
+  // would make the compute lane work for a page nobody asked.
+  const std::string site = lower(req.header("sec-fetch-site"));
+  const bool navigation =
+      lower(req.header("sec-fetch-mode")) == "navigate" && (req.method == "GET" || req.method == "HEAD");
+  if ((site == "cross-site" || site == "same-site") && !navigation)
+    return problem_response(403, "Cross-site request refused",
+                            "a " + site + " " + req.method + " that is not a navigation (Sec-Fetch-Site: " + site +
+                                ") is refused",
+                            "", {{"sec_fetch_site", site}});
   return std::nullopt;
 }
 

@@ -14,7 +14,9 @@
 //    origin (a loopback or allowed host on its own port, or exactly the Host
 //    the request was sent to) and configured origins pass (403). Requests
 //    without Origin (curl, Python, other programs) pass: they are not run by
-//    a page.
+//    a page, unless the browser's fetch metadata says they are a cross-site
+//    or same-site subresource (`Sec-Fetch-Site`, an <img> or <script> GET:
+//    403; a navigation, a link followed to the dashboard, passes).
 // The router adds the third guard, that every POST says application/json
 // (415), which a no-cors request cannot. No CORS header is ever sent, so a
 // cross-origin page cannot read an answer either.
@@ -58,7 +60,8 @@ std::optional<Origin> parse_origin(std::string_view value);
 bool is_loopback_host(const std::string& host);
 
 /// The refusal for a request a browser page must not make, or nullopt:
-/// 400 without Host, 421 for a Host not served, 403 for a foreign Origin.
+/// 400 without Host, 421 for a Host not served, 403 for a foreign Origin or
+/// a cross-site subresource.
 std::optional<Response> refuse_cross_site(const Request& req, const EdgePolicy& policy);
 
 }  // namespace amb::daemon

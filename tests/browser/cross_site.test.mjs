@@ -3,7 +3,8 @@
 // server in this test) tries what the issue found working: fetch(..., {mode: 'no-cors'}) POSTs of
 // levitate, speed 9500 and an activation, a text/plain POST, a form POST, a CORS read of the rig state and
 // a WebSocket to /api/v1/stream. Then the daemon's REST, asked from node (no Origin), shows the rig not
-// levitated, speed command 0, no controller swapped, and the page's WebSocket got no telemetry. A DNS
+// levitated, speed command 0, no controller swapped, and the page's WebSocket got no telemetry; an <img>
+// GET of a Campbell diagram is refused as well (no Origin, but Sec-Fetch-Site: cross-site). A DNS
 // rebinding name (evil.example mapped to 127.0.0.1 in chromium) gets 421. The same requests from the
 // daemon's own page do act, which shows the checks above would see an attack that got through.
 
@@ -45,6 +46,8 @@ try { await fetch(D + '/api/v1/rig/commands', { method: 'POST', headers: { 'Cont
 catch (e) { out.reads.cors_post = 'blocked'; }
 try { const r = await fetch(D + '/api/v1/rig'); out.reads.rig = 'read: ' + (await r.text()).slice(0, 80); }
 catch (e) { out.reads.rig = 'blocked'; }
+// Subresource GETs carry no Origin (an <img> would make the compute lane work for this page).
+await new Promise((r) => { const img = new Image(); img.onload = img.onerror = r; img.src = D + '/api/v1/models/1/campbell?points=400'; });
 document.getElementById('f').submit();
 await new Promise((resolve) => {
   const ws = new WebSocket(D.replace('http', 'ws') + '/api/v1/stream');

@@ -122,5 +122,34 @@ TEST(EdgePolicy, RequestsWithoutOriginPass) {
   EXPECT_EQ(status_of(with_headers({{"host", "127.0.0.1:8080"}}), policy_on(8080)), 0);
 }
 
+TEST(EdgePolicy, CrossSiteSubresourcesAreRefusedNavigationsPass) {
+  const EdgePolicy p = policy_on(8080);
+  auto get = [](std::map<std::string, std::string> h) {
+    h["host"] = "127.0.0.1:8080";
+    Request r = with_headers(std::move(h));
+    r.method = "GET";
+    r.path = "/api/v1/models/1/campbell";
+    return r;
+  };
+  // <img src=".../campbell?points=400"> on another site: no Origin, but the fetch metadata says so.
+  EXPECT_EQ(status_of(get({{"sec-fetch-site", "cross-site"}, {"sec-fetch-mode", "no-cors"}}), p), 403);
+  EXPECT_EQ(status_of(get({{"sec-fetch-site", "same-site"}, {"sec-fetch-mode", "no-cors"}}), p), 403);
+  // A link to the dashboard followed from another site, the dashboard's own requests, a typed URL.
+  EXPECT_EQ(status_of(get({{"sec-fetch-site", "cross-site"}, {"sec-fetch-mode", "navigate"}}), p), 0);
+  EXPECT_EQ(status_of(get({{"sec-fetch-site", "same-origin"}, {"sec-fetch-mode", "cors"}}), p), 0);
+  EXPECT_EQ(status_of(get({{"sec-fetch-site", "none"}, {"sec-fetch-mode", "navigate"}}), p), 0);
+  // A configured origin's CORS request is cross-site too, and carries its Origin: it passes.
+  EdgePolicy dash = p;
+  dash.allowed_origins = {"https://dash.lab.example"};
+  EXPECT_EQ(status_of(get({{"sec-fetch-site", "cross-site"}, {"sec-fetch-mode", "cors"},
+                           {"origin", "https://dash.lab.example"}}),
+                      dash),
+            0);
+  // A cross-site POST navigation (a form) has an Origin and is judged by it.
+  Request form = get({{"sec-fetch-site", "cross-site"}, {"sec-fetch-mode", "navigate"}, {"origin", "http://localhost:3000"}});
+  form.method = "POST";
+  EXPECT_EQ(status_of(form, p), 403);
+}
+
 }  // namespace
 }  // namespace amb::daemon
