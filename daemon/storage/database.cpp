@@ -71,20 +71,18 @@ Database::Database(const std::string& path) : path_(path) {
   exec("PRAGMA synchronous=FULL");
   exec("PRAGMA foreign_keys=ON");
   migrate();
+  open_.store(true, std::memory_order_release);
 }
 
 Database::~Database() { close(); }
 
 void Database::close() {
   std::lock_guard lock(mutex_);
+  open_.store(false, std::memory_order_release);
   if (db_ != nullptr) sqlite3_close_v2(db_);
   db_ = nullptr;
 }
 
-bool Database::is_open() const {
-  std::lock_guard lock(mutex_);
-  return db_ != nullptr;
-}
 
 void Database::migrate() {
   const int have = user_version();

@@ -19,6 +19,7 @@
 
 #include <sqlite3.h>
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -73,7 +74,8 @@ class Database {
   /// After close(), every call throws StorageError (late writers from runs
   /// still finishing during shutdown are refused, not written half-way).
   void close();
-  [[nodiscard]] bool is_open() const;
+  /// Lock-free (GET /health asks it and must not wait behind a write in progress).
+  [[nodiscard]] bool is_open() const noexcept { return open_.load(std::memory_order_acquire); }
 
   [[nodiscard]] int user_version();
   [[nodiscard]] std::string integrity_check();
@@ -88,6 +90,7 @@ class Database {
 
   std::string path_;
   sqlite3* db_ = nullptr;
+  std::atomic<bool> open_{false};
   mutable std::recursive_mutex mutex_;
 };
 

@@ -4,6 +4,9 @@
 // route.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <thread>
+
 #include "daemon/api/router.hpp"
 #include "daemon_fixture.hpp"
 
@@ -185,6 +188,28 @@ TEST(RouterEdge, ModelComputationsHaveStatedLimits) {
     EXPECT_NE(p.at("detail").get<std::string>().find(std::to_string(static_cast<int>(c.maximum))), std::string::npos);
   }
   EXPECT_EQ(d.call("GET", loc + "/modes?count=64&speed_rpm=30000").status, 200);
+}
+
+TEST(RouterEdge, HealthDoesNotWaitBehindADatabaseWrite) {
+  DaemonFixture d;
+  // A writer holds the database for up to 5 s (as a slow fsync would), unless released earlier.
+  std::atomic<bool> in_transaction{false}, release{false}, written{false};
+  std::thread writer([&] {
+    d.store.db().transaction([&] {
+      in_transaction = true;
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+      while (!release && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    });
+    written = true;
+  });
+  while (!in_transaction) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const auto h = d.call("GET", "/api/v1/health");
+  const bool answered_during_write = !written;  // false: health waited for the writer
+  release = true;
+  writer.join();
+  EXPECT_TRUE(answered_during_write);
+  EXPECT_EQ(h.status, 200);
+  EXPECT_EQ(nlohmann::json::parse(h.body).at("database"), "ok");
 }
 
 TEST(RouterEdge, RoutesAreClassifiedIntoLanes) {
