@@ -138,10 +138,8 @@ std::vector<std::string> channel_names(int n_amb) {
   return n;
 }
 
-DiscreteStateSpace two_plane_controller(const codec::ControllerFile& c, Eigen::Index n_amb) {
-  codec::ControllerFile pid_only = c;
-  pid_only.state_space.reset();
-  DiscreteStateSpace k = codec::controller_realization(pid_only, 2 * n_amb);
+DiscreteStateSpace two_plane_controller(const design::rotor::Controller& c, Eigen::Index n_amb) {
+  DiscreteStateSpace k = design::rotor::controller_realization(design::rotor::pid_part(c), 2 * n_amb);
   if (!c.state_space) return k;
   const DiscreteStateSpace& ss = *c.state_space;
   if (ss.n_inputs() == n_amb && ss.n_outputs() == n_amb) return design::parallel(k, design::append(ss, ss));
@@ -150,7 +148,7 @@ DiscreteStateSpace two_plane_controller(const codec::ControllerFile& c, Eigen::I
                                                    std::to_string(2 * n_amb) + " sensors to as many currents");
 }
 
-ActivationReport check_activation(const RigProfile& profile, const codec::ControllerFile& controller,
+ActivationReport check_activation(const RigProfile& profile, const design::rotor::Controller& controller,
                                   double current_speed_rpm, const LoopTiming& timing, const ActivationPolicy& policy,
                                   const std::optional<std::string>& override_reason) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -37,7 +37,7 @@
 
 #include "app/rig_profile.hpp"
 #include "rt/core/types.hpp"
-#include "app/codec/design_commands.hpp"
+#include "numerics/design/rotor/controller.hpp"
 
 namespace amb::app {
 
@@ -99,12 +99,12 @@ std::vector<std::string> channel_names(int n_amb);
 /// The controller's realization on the two-plane plant (design convention
 /// y -> v, u = -v): the PID per channel, plus a plane state-space part on
 /// both planes. Throws ConfigError for a controller of another shape.
-DiscreteStateSpace two_plane_controller(const codec::ControllerFile& c, Eigen::Index n_amb);
+DiscreteStateSpace two_plane_controller(const design::rotor::Controller& c, Eigen::Index n_amb);
 
 /// Runs the checks. `override_reason` (non-empty) is the operator's override.
 /// Throws ConfigError for a controller that does not fit the profile (sample
 /// time, channel count), NumericError when a check cannot be computed.
-ActivationReport check_activation(const RigProfile& profile, const codec::ControllerFile& controller,
+ActivationReport check_activation(const RigProfile& profile, const design::rotor::Controller& controller,
                                   double current_speed_rpm, const LoopTiming& timing,
                                   const ActivationPolicy& policy = {},
                                   const std::optional<std::string>& override_reason = std::nullopt);

@@ -15,6 +15,7 @@
 #include "numerics/campaign/frf_campaign.hpp"
 #include "numerics/campaign/rig_validation.hpp"
 #include "numerics/campaign/runup.hpp"
+#include "numerics/design/rotor/controller.hpp"
 #include "numerics/design/rotor/rotor_plant.hpp"
 #include "numerics/ident/excitation.hpp"
 #include "numerics/model/fem.hpp"
@@ -29,10 +30,10 @@ campaign::SimRig paper_rig(double noise = 0.0) {
   campaign::SimRig r;
   r.backend = codec::paper_rig_sim_config(model::paper_rig(), noise, 3);
   r.backend.plant.max_speed_rpm = 25;
-  codec::ControllerFile pid;
+  design::rotor::Controller pid;
   pid.kind = "pid";
   pid.pid = design::rotor::paper_rig_pid();
-  r.safe_controller = [pid] { return codec::rt_controller(pid, 1); };
+  r.safe_controller = [pid] { return design::rotor::rt_controller(pid, 1); };
   return r;
 }
 

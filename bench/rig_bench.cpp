@@ -4,6 +4,7 @@
 // planes) in parallel + interlocks + telemetry push. As fast as possible.
 #include <benchmark/benchmark.h>
 
+#include "numerics/design/rotor/controller.hpp"
 #include "numerics/design/rotor/paper_lqg.hpp"
 #include "rt/io/sim_backend.hpp"
 #include "rt/loop/loop.hpp"
@@ -28,7 +29,7 @@ struct Bench {
   }
 
   explicit Bench(bool with_lqg) : backend(config()) {
-    codec::ControllerFile f;
+    design::rotor::Controller f;
     f.kind = "pid";
     f.ts_s = 1e-4;
     f.pid = design::rotor::paper_rig_pid();
@@ -41,11 +42,8 @@ struct Bench {
       f.kind = "pid+lqg";
       f.state_space = d.lqg.controller_discrete;
     }
-    codec::ControllerFile safe = f;
-    safe.kind = "pid";
-    safe.state_space.reset();
-    rig.configure(loop::LoopConfig{}, backend, codec::rt_controller(safe, 1));
-    if (f.state_space) rig.offer_controller(codec::rt_controller(f, 2));
+    rig.configure(loop::LoopConfig{}, backend, design::rotor::rt_controller(design::rotor::pid_part(f), 1));
+    if (f.state_space) rig.offer_controller(design::rotor::rt_controller(f, 2));
     loop::LoopCommand c;
     c.levitate = true;
     c.speed_command_rad_s = 100.0;

@@ -13,7 +13,7 @@ amb_link(amb_design amb_core ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
 # Rotor-specific design (digital-loop plant, PID defaults, closed-loop
 # Campbell) on top of the generic design library and the model.
 amb_module(amb_rotor_design numerics/design/rotor)
-amb_link(amb_rotor_design amb_design amb_model)
+amb_link(amb_rotor_design amb_design amb_model amb_control)
 
 # Identification: excitation signals, sine fit, G = Y U^+, model validation fit.
 amb_module(amb_ident numerics/ident)

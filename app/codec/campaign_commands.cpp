@@ -30,8 +30,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-ControllerFile request_controller(const json& req) {
-  ControllerFile cf;
+design::rotor::Controller request_controller(const json& req) {
+  design::rotor::Controller cf;
   if (req.contains("controller")) {
     cf = controller_from_json(req.at("controller"), "/controller");
   } else {
@@ -45,7 +45,8 @@ ControllerFile request_controller(const json& req) {
   return cf;
 }
 
-campaign::SimRig simulated_rig(const model::RotorDescription& rotor, const json& rig, const ControllerFile& cf) {
+campaign::SimRig simulated_rig(const model::RotorDescription& rotor, const json& rig,
+                               const design::rotor::Controller& cf) {
   campaign::SimRig r;
   r.backend = paper_rig_sim_config(rotor, rig.value("noise_rms_m", 0.0), rig.value("seed", 1u));
   r.backend.chain.kx_scale = rig.value("kx_scale", 1.0);
@@ -54,11 +55,8 @@ campaign::SimRig simulated_rig(const model::RotorDescription& rotor, const json&
   if (rig.contains("amplifier_bandwidth_hz"))
     r.backend.chain.amplifier_bandwidth_hz = rig.at("amplifier_bandwidth_hz").get<double>();
   r.loop.period_ns = static_cast<std::int64_t>(std::llround(cf.ts_s * 1e9));
-  ControllerFile safe = cf;
-  safe.kind = "pid";
-  safe.state_space.reset();
-  r.safe_controller = [safe] { return rt_controller(safe, 1); };
-  if (cf.state_space) r.controller = [cf] { return rt_controller(cf, 2); };
+  r.safe_controller = [safe = design::rotor::pid_part(cf)] { return design::rotor::rt_controller(safe, 1); };
+  if (cf.state_space) r.controller = [cf] { return design::rotor::rt_controller(cf, 2); };
   return r;
 }
 
@@ -137,7 +135,7 @@ json step_json(const campaign::StepTestResult& r, const std::vector<double>& res
 /// Resonances of the PID-stabilised plane plant (the modes a step excites
 /// with the rotor levitated): oscillatory poles above 5 Hz with zeta < 0.5,
 /// below 700 Hz, frequency ascending.
-std::vector<double> pid_resonances_hz(const model::RotorDescription& rotor, const ControllerFile& cf) {
+std::vector<double> pid_resonances_hz(const model::RotorDescription& rotor, const design::rotor::Controller& cf) {
   const auto fem = model::assemble(rotor);
   const auto loop = design::rotor::paper_rig_loop();
   const auto sp = design::rotor::pid_stabilised(design::rotor::plane_plant(fem, loop), cf.pid);
@@ -155,7 +153,7 @@ std::vector<double> pid_resonances_hz(const model::RotorDescription& rotor, cons
 json step_campaign_json(const json& req, const campaign::SimRig& rig, const model::RotorDescription& rotor) {
   campaign::StepTestConfig c = step_test_config(req);
   if (!req.contains("resonance_hz")) {
-    ControllerFile pid = request_controller(req);
+    design::rotor::Controller pid = request_controller(req);
     if (pid.pid.size() == 1) pid.pid.push_back(pid.pid.front());
     c.resonance_hz = pid_resonances_hz(rotor, pid);
   }

@@ -46,11 +46,12 @@ campaign::SimRig request_sim_rig(const nlohmann::json& request);
 // paper_study.cpp) ------------------------------------------------------------
 
 /// The paper rig's hardware around `rotor`, with the truth deviations of the
-/// request's `rig` object, running controller file `cf` (its PID as the safe
+/// request's `rig` object, running controller `cf` (its PID as the safe
 /// controller, its state-space part offered on top).
-campaign::SimRig simulated_rig(const model::RotorDescription& rotor, const nlohmann::json& rig, const ControllerFile& cf);
-/// The request's controller file, or the paper PID; throws ConfigError unless it runs at the rig's 1e-4 s.
-ControllerFile request_controller(const nlohmann::json& request);
+campaign::SimRig simulated_rig(const model::RotorDescription& rotor, const nlohmann::json& rig,
+                               const design::rotor::Controller& cf);
+/// The request's controller (its `controller` file, or the paper PID); throws ConfigError unless it runs at 1e-4 s.
+design::rotor::Controller request_controller(const nlohmann::json& request);
 /// The rotor of a campaign request; the paper rig when neither rotor nor preset is given.
 model::RotorDescription campaign_rotor(const nlohmann::json& request);
 /// The truth deviations of a simulated rig, as a result reports them.

@@ -195,9 +195,9 @@ json lqg_verdict(const LoopCheck& c) {
 
 }  // namespace
 
-ControllerFile controller_from_json(const json& j, const std::string& prefix) {
+rotor::Controller controller_from_json(const json& j, const std::string& prefix) {
   validate_schema("controller", j, prefix);
-  ControllerFile c;
+  rotor::Controller c;
   c.name = j.value("name", "");
   c.kind = j.at("kind").get<std::string>();
   c.ts_s = j.at("ts_s").get<double>();
@@ -209,37 +209,24 @@ ControllerFile controller_from_json(const json& j, const std::string& prefix) {
   } else if (c.kind != "pid") {
     throw ConfigError(prefix + "/state_space", "required for kind " + c.kind);
   }
-  if (j.contains("design")) c.design = j.at("design");
-  if (j.contains("checks")) c.checks = j.at("checks");
   c.plant_hash = j.value("plant_hash", "");
   return c;
 }
 
-json to_json(const ControllerFile& c) {
+json to_json(const rotor::Controller& c) {
   json j = {{"format", "amb-controller/1"}, {"kind", c.kind}, {"ts_s", c.ts_s}};
   if (!c.name.empty()) j["name"] = c.name;
   if (!c.pid.empty()) j["pid"] = pid_json(c.pid);
   if (c.state_space) j["state_space"] = dss_json(*c.state_space);
-  if (!c.design.is_null()) j["design"] = c.design;
   if (!c.plant_hash.empty()) j["plant_hash"] = c.plant_hash;
-  if (!c.checks.is_null()) j["checks"] = c.checks;
   return j;
 }
 
-DiscreteStateSpace controller_realization(const ControllerFile& c, Eigen::Index channels) {
-  std::optional<DiscreteStateSpace> pid;
-  if (!c.pid.empty()) {
-    std::vector<PidAxis> axes;
-    for (Eigen::Index k = 0; k < channels; ++k) axes.push_back(c.pid[static_cast<size_t>(k) % c.pid.size()]);
-    pid = pid_realization(axes);
-  }
-  if (c.state_space) {
-    if (c.state_space->n_inputs() != channels || c.state_space->n_outputs() != channels)
-      throw ConfigError("/controller/state_space", "must map " + std::to_string(channels) + " sensors to " +
-                                                       std::to_string(channels) + " currents");
-    return pid ? parallel(*pid, *c.state_space) : *c.state_space;
-  }
-  return *pid;
+json to_json(const ControllerFile& f) {
+  json j = to_json(f.controller);
+  if (!f.design.is_null()) j["design"] = f.design;
+  if (!f.checks.is_null()) j["checks"] = f.checks;
+  return j;
 }
 
 namespace {
@@ -278,12 +265,12 @@ json run_design_command(const std::string& cmd, const json& req) {
     const RotorCase rc = rotor_case(req);
     const auto check = check_loop(rc.plant.discrete, pid_realization(rc.pid));
     ControllerFile c;
-    c.name = "PID";
-    c.kind = "pid";
-    c.ts_s = rc.loop.ts_s;
-    c.pid = rc.pid;
+    c.controller.name = "PID";
+    c.controller.kind = "pid";
+    c.controller.ts_s = rc.loop.ts_s;
+    c.controller.pid = rc.pid;
     c.design = {{"loop", loop_json(rc.loop)}, {"plant_states", rc.plant.discrete.n_states()}};
-    c.plant_hash = plant_hash(rc.plant.discrete);
+    c.controller.plant_hash = plant_hash(rc.plant.discrete);
     c.checks = to_json(check);
     return to_json(c);
   }
@@ -309,10 +296,10 @@ json run_design_command(const std::string& cmd, const json& req) {
         spec.reduction = ReductionMethod::kTruncation;
       const auto r = design_lqg(plant, spec);
       ControllerFile c;
-      c.name = "LQG";
-      c.kind = "state-space";
-      c.ts_s = spec.ts_s;
-      c.state_space = r.controller_discrete;
+      c.controller.name = "LQG";
+      c.controller.kind = "state-space";
+      c.controller.ts_s = spec.ts_s;
+      c.controller.state_space = r.controller_discrete;
       c.design = {{"hsv_plant", vec(r.hsv_plant)}, {"hsv_controller", vec(r.hsv_controller)},
                   {"error_bound", r.error_bound}, {"hinf_error", r.hinf_error},
                   {"lqr_residual", r.lqr_residual}, {"kalman_residual", r.kalman_residual},
@@ -320,7 +307,7 @@ json run_design_command(const std::string& cmd, const json& req) {
                   {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()},
                   {"controller_unstable_poles", r.controller_unstable_poles}};
       const auto dplant = c2d_zoh(plant, spec.ts_s);
-      c.plant_hash = plant_hash(dplant);
+      c.controller.plant_hash = plant_hash(dplant);
       // The plant is stable on its own: the LQG closes a loop around it.
       c.checks = to_json(check_loop(dplant, r.controller_discrete));
       return to_json(c);
@@ -343,11 +330,11 @@ json run_design_command(const std::string& cmd, const json& req) {
     }
     const auto d = rotor::design_rotor_lqg(rc.plant, rc.pid, o, rc.loop);
     ControllerFile c;
-    c.name = std::string("PID+") + rotor::to_string(o.preset);
-    c.kind = "pid+lqg";
-    c.ts_s = rc.loop.ts_s;
-    c.pid = rc.pid;
-    c.state_space = d.lqg.controller_discrete;
+    c.controller.name = std::string("PID+") + rotor::to_string(o.preset);
+    c.controller.kind = "pid+lqg";
+    c.controller.ts_s = rc.loop.ts_s;
+    c.controller.pid = rc.pid;
+    c.controller.state_space = d.lqg.controller_discrete;
     c.design = {{"preset", rotor::to_string(o.preset)}, {"loop", loop_json(rc.loop)},
                 {"weights", {{"q_first", o.q_first}, {"q_second", o.q_second}, {"q_rest", o.q_rest}, {"r", o.r},
                              {"qe_scale", o.qe_scale}, {"re", o.re}, {"gn_scale", o.gn_scale},
@@ -358,13 +345,13 @@ json run_design_command(const std::string& cmd, const json& req) {
                 {"error_bound", d.lqg.error_bound}, {"hinf_error", d.lqg.hinf_error},
                 {"lqr_residual", d.lqg.lqr_residual}, {"kalman_residual", d.lqg.kalman_residual},
                 {"controller_unstable_poles", d.lqg.controller_unstable_poles}, {"verdict", lqg_verdict(d.check)}};
-    c.plant_hash = plant_hash(rc.plant.discrete);
+    c.controller.plant_hash = plant_hash(rc.plant.discrete);
     c.checks = to_json(d.check);
     return to_json(c);
   }
   if (cmd == "check") {
     if (!req.contains("controller")) throw ConfigError("/controller", "required: the controller file to check");
-    const ControllerFile c = controller_from_json(req.at("controller"), "/controller");
+    const rotor::Controller c = controller_from_json(req.at("controller"), "/controller");
     DiscreteStateSpace plant;
     if (req.contains("plant")) {
       plant = c2d_zoh(state_space_from_json(req.at("plant"), "/plant"), c.ts_s);
@@ -375,7 +362,7 @@ json run_design_command(const std::string& cmd, const json& req) {
       r2["pid"] = pid_json(c.pid.empty() ? rotor::paper_rig_pid() : c.pid);
       plant = rotor_case(r2).plant.discrete;
     }
-    const auto check = check_loop(plant, controller_realization(c, plant.n_outputs()));
+    const auto check = check_loop(plant, rotor::controller_realization(c, plant.n_outputs()));
     json out = to_json(check);
     out["plant_hash"] = plant_hash(plant);
     out["designed_for_this_plant"] = !c.plant_hash.empty() && c.plant_hash == plant_hash(plant);

@@ -5,36 +5,32 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include "numerics/design/checks.hpp"
 #include "numerics/design/pid.hpp"
+#include "numerics/design/rotor/controller.hpp"
 
 namespace amb::codec {
 
 const std::vector<std::string>& design_command_names();
 nlohmann::json run_design_command(const std::string& command, const nlohmann::json& request);
 
-/// A controller as the rig runs it: per-AMB PID (x and y alike) plus an
-/// optional discrete state-space part, all y [m] -> v, u = -v [A].
+/// A controller file (schema/controller.schema.json): the typed controller
+/// (numerics/design/rotor/controller.hpp) and what its design wrote about it,
+/// the design inputs and results and the loop checks, kept as JSON (their
+/// shape differs per kind; nothing reads them back but clients).
 struct ControllerFile {
-  std::string name, kind;
-  double ts_s = 1e-4;
-  std::vector<design::PidAxis> pid;
-  std::optional<DiscreteStateSpace> state_space;
+  design::rotor::Controller controller;
   nlohmann::json design, checks;
-  std::string plant_hash;
 };
 
-/// Schema-validated; dimensions checked (ConfigError with pointer + prefix).
-ControllerFile controller_from_json(const nlohmann::json& j, const std::string& prefix = "");
-nlohmann::json to_json(const ControllerFile& c);
-
-/// The controller's LTI model y -> v (parallel of PID and state space),
-/// for `channels` sensor channels (the PID list is repeated if shorter).
-DiscreteStateSpace controller_realization(const ControllerFile& c, Eigen::Index channels);
+/// The controller of a file: schema-validated, dimensions checked
+/// (ConfigError with pointer + prefix). design and checks are not read.
+design::rotor::Controller controller_from_json(const nlohmann::json& j, const std::string& prefix = "");
+nlohmann::json to_json(const design::rotor::Controller& c);
+nlohmann::json to_json(const ControllerFile& f);
 
 nlohmann::json to_json(const design::LoopCheck& check);
 

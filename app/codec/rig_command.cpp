@@ -17,48 +17,7 @@ namespace amb::codec {
 
 using nlohmann::json;
 
-DiscreteStateSpace plane_to_loop_layout(const DiscreteStateSpace& p) {
-  if (p.n_inputs() != 2 || p.n_outputs() != 2)
-    throw ConfigError("/controller/state_space", "a plane controller maps 2 sensors to 2 currents");
-  const Eigen::Index n = p.n_states();
-  DiscreteStateSpace s;
-  s.ts_s = p.ts_s;
-  s.A = Mat::Zero(2 * n, 2 * n);
-  s.B = Mat::Zero(2 * n, 4);
-  s.C = Mat::Zero(4, 2 * n);
-  s.D = Mat::Zero(4, 4);
-  const int ch[2][2] = {{0, 2}, {1, 3}};  // plane x: A x, B x; plane y: A y, B y
-  for (int plane = 0; plane < 2; ++plane) {
-    const Eigen::Index o = plane * n;
-    s.A.block(o, o, n, n) = p.A;
-    for (int a = 0; a < 2; ++a) {
-      s.B.block(o, ch[plane][a], n, 1) = p.B.col(a);
-      s.C.block(ch[plane][a], o, 1, n) = p.C.row(a);
-      for (int b = 0; b < 2; ++b) s.D(ch[plane][a], ch[plane][b]) = p.D(a, b);
-    }
-  }
-  return s;
-}
-
 namespace {
-
-control::PidConfig rt_pid(const std::vector<design::PidAxis>& pid, double ts) {
-  if (pid.size() != 2) throw ConfigError("/controller/pid", "the rig has two AMBs: give two PIDs (or one for both)");
-  control::PidConfig c;
-  c.ts_s = ts;
-  for (int axis = 0; axis < 4; ++axis) {
-    const auto& p = pid[static_cast<size_t>(axis / 2)];  // A x, A y -> AMB 1; B x, B y -> AMB 2
-    auto& a = c.axis[static_cast<size_t>(axis)];
-    a.kp_A_per_m = p.kp;
-    a.ki_A_per_m_s = p.ki;
-    a.kd_A_s_per_m = p.kd;
-    a.derivative_cutoff_hz = p.derivative_cutoff_hz;
-    a.u_min_A = -p.output_limit;
-    a.u_max_A = p.output_limit;
-    a.tustin_derivative = p.derivative == design::DerivativeDiscretization::kTustin;
-  }
-  return c;
-}
 
 json histogram_json(const loop::LatencyHistogram& h) {
   return {{"p50", h.percentile(0.5)}, {"p99", h.percentile(0.99)}, {"max", h.max()}};
@@ -107,10 +66,10 @@ RigBackend make_rig_backend(const json& req, const model::RotorDescription& roto
   return b;
 }
 
-/// The request's controller file (default: the paper rig's PID), which must
-/// run at the loop's sample time.
-ControllerFile rig_controller_file(const json& req, double ts_s) {
-  ControllerFile cf;
+/// The request's controller (default: the paper rig's PID), which must run
+/// at the loop's sample time.
+design::rotor::Controller rig_controller(const json& req, double ts_s) {
+  design::rotor::Controller cf;
   if (req.contains("controller")) {
     cf = controller_from_json(req.at("controller"), "/controller");
   } else {
@@ -127,12 +86,9 @@ ControllerFile rig_controller_file(const json& req, double ts_s) {
 // controller is offered on top and taken over at the first tick, exactly
 // as a swap on the running rig (and a trip falls back to the PID).
 void configure_rig_loop(loop::RigLoop& rig, const loop::LoopConfig& lc, loop::IoBackend& backend,
-                        const ControllerFile& cf) {
-  ControllerFile safe = cf;
-  safe.kind = "pid";
-  safe.state_space.reset();
-  rig.configure(lc, backend, rt_controller(safe, 1));
-  if (cf.state_space && !rig.offer_controller(rt_controller(cf, 2)))
+                        const design::rotor::Controller& cf) {
+  rig.configure(lc, backend, design::rotor::rt_controller(design::rotor::pid_part(cf), 1));
+  if (cf.state_space && !rig.offer_controller(design::rotor::rt_controller(cf, 2)))
     throw ConfigError("/controller", "the loop did not accept the controller");
 }
 
@@ -220,25 +176,6 @@ io::SimBackendConfig paper_rig_sim_config(const model::RotorDescription& rotor, 
   return sc;
 }
 
-std::unique_ptr<control::Controller> rt_controller(const ControllerFile& f, std::uint32_t id) {
-  std::vector<design::PidAxis> pid = f.pid;
-  if (pid.size() == 1) pid.push_back(pid.front());
-  const auto cfg = rt_pid(pid, f.ts_s);
-  if (!f.state_space) return std::make_unique<control::Controller>(control::make_pid_controller(id, cfg));
-  control::OutputLimits lim;
-  for (int i = 0; i < 4; ++i) {
-    lim.u_min_A[i] = cfg.axis[static_cast<size_t>(i)].u_min_A;
-    lim.u_max_A[i] = cfg.axis[static_cast<size_t>(i)].u_max_A;
-  }
-  DiscreteStateSpace ss = f.state_space->n_inputs() == 2 ? plane_to_loop_layout(*f.state_space) : *f.state_space;
-  ss.ts_s = f.ts_s;
-  // Controller files are in the design convention y -> v with u = -v; the RT
-  // state-space block outputs the current itself (u = C x + D y).
-  ss.C = -ss.C;
-  ss.D = -ss.D;
-  return std::make_unique<control::Controller>(control::make_parallel_controller(id, cfg, ss, lim));
-}
-
 json run_rig(const json& req, const std::atomic<bool>* stop) {
   validate_schema("rig_request", req);
   const double seconds = req.value("seconds", 1.0);
@@ -247,7 +184,7 @@ json run_rig(const json& req, const std::atomic<bool>* stop) {
   const auto loop_design = design::rotor::paper_rig_loop();
   const RigBackend rb = make_rig_backend(req, rotor, loop_design.ts_s);
   const double speed_rad_s = rpm_to_rad_s(req.value("speed_rpm", 0.0));
-  const ControllerFile cf = rig_controller_file(req, loop_design.ts_s);
+  const design::rotor::Controller cf = rig_controller(req, loop_design.ts_s);
 
   loop::LoopConfig lc;
   lc.period_ns = static_cast<std::int64_t>(std::llround(loop_design.ts_s * 1e9));

@@ -133,7 +133,7 @@ Response list_controllers(const Request& req, Services& s, const PathParams&) {
 
 Response create_controller(const Request& req, Services& s, const PathParams&) {
   const json body = parse_body(req);
-  const codec::ControllerFile f = codec::controller_from_json(body);
+  const design::rotor::Controller f = codec::controller_from_json(body);
   const json c = s.store.insert_controller(f.name.empty() ? "uploaded " + f.kind : f.name, f.kind, body, std::nullopt);
   return created(c, "/api/v1/controllers/" + std::to_string(c.at("id").get<std::int64_t>()));
 }

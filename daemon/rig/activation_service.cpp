@@ -1,5 +1,6 @@
 #include "daemon/rig/activation_service.hpp"
 
+#include "app/codec/design_commands.hpp"
 #include "daemon/api/http_types.hpp"
 #include "daemon/storage/database.hpp"
 #include "rt/core/error.hpp"
@@ -39,7 +40,7 @@ json ActivationService::submit(std::int64_t controller_id, const std::string& na
   job->on_done = std::move(on_done);
   job->controller_id = controller_id;
   job->name = name;
-  job->file = codec::controller_from_json(file, "/file");
+  job->controller = codec::controller_from_json(file, "/file");
   job->override_reason = std::move(override_reason);
   job->created_at = utc_now();
   {
@@ -162,13 +163,13 @@ void ActivationService::run(Job& job) {
     if (id == rig_.safe_controller_id()) {
       // The safe PID is what every trip hands over to anyway: going back to it
       // is never less safe than a fault. Its checks are reported, not judged.
-      report = app::check_activation(profile(), job.file, rig_.speed_rpm(), {}, options_.policy);
+      report = app::check_activation(profile(), job.controller, rig_.speed_rpm(), {}, options_.policy);
       report.decision = app::Decision::kAccept;
       report.reason = "safe_controller";
     } else {
       const auto [wake, compute] = rig_.timing_p999_s();
       const app::LoopTiming timing{rig_.deadline_paced(), wake, compute};
-      report = app::check_activation(profile(), job.file, rig_.speed_rpm(), timing, options_.policy,
+      report = app::check_activation(profile(), job.controller, rig_.speed_rpm(), timing, options_.policy,
                                      job.override_reason);
     }
   } catch (const std::exception& e) {
@@ -192,7 +193,7 @@ void ActivationService::run(Job& job) {
   if (report.decision == app::Decision::kAcceptWithOverride)
     event("override", "warning", job, report.reason, {{"reason", *report.override_reason}, {"detail", report.detail}});
   try {
-    rig_.offer(job.file, id, job.name);
+    rig_.offer(job.controller, id, job.name);
   } catch (const std::exception& e) {
     job.error = {{"detail", e.what()}};
     finish(job, "failed");

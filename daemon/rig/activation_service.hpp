@@ -71,7 +71,7 @@ class ActivationService {
   struct Job {
     std::int64_t id = 0, controller_id = 0;
     std::string name, state = "queued";
-    codec::ControllerFile file;
+    design::rotor::Controller controller;
     std::optional<std::string> override_reason;
     nlohmann::json report, error;
     std::string created_at, finished_at;

@@ -59,10 +59,8 @@ LiveRig::LiveRig(LiveRigOptions options, StreamHub& hub) : options_(std::move(op
 
 LiveRig::~LiveRig() { stop(); }
 
-void LiveRig::start(const codec::ControllerFile& safe_file, std::uint32_t safe_id, const std::string& safe_name) {
-  codec::ControllerFile safe = safe_file;
-  safe.kind = "pid";
-  safe.state_space.reset();
+void LiveRig::start(const design::rotor::Controller& safe_controller, std::uint32_t safe_id,
+                    const std::string& safe_name) {
   loop::LoopConfig lc;
   lc.period_ns = static_cast<std::int64_t>(std::llround(design::rotor::paper_rig_loop().ts_s * 1e9));
   lc.watchdog_overruns = options_.watchdog_overruns;
@@ -75,7 +73,7 @@ void LiveRig::start(const codec::ControllerFile& safe_file, std::uint32_t safe_i
     lc.watchdog_max_gap_s = options_.watchdog_max_gap_s;
     lc.watchdog_missed_fraction = options_.watchdog_missed_fraction;
   }
-  rig_.configure(lc, *backend_, codec::rt_controller(safe, safe_id));
+  rig_.configure(lc, *backend_, design::rotor::rt_controller(design::rotor::pid_part(safe_controller), safe_id));
   safe_id_ = safe_id;
   {
     std::lock_guard lock(mutex_);
@@ -216,9 +214,9 @@ void LiveRig::clear_fault() {
   record("command", "info", "clear_fault", {{"fault", loop::to_string(st.fault_cause)}});
 }
 
-void LiveRig::offer(const codec::ControllerFile& file, std::uint32_t id, const std::string& name) {
+void LiveRig::offer(const design::rotor::Controller& controller, std::uint32_t id, const std::string& name) {
   std::lock_guard lock(mutex_);
-  auto c = codec::rt_controller(file, id);
+  auto c = design::rotor::rt_controller(controller, id);
   rig_.validate_controller(*c);
   names_[id] = name;
   rig_.offer_controller(std::move(c));

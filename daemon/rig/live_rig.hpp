@@ -43,7 +43,7 @@
 #include "daemon/stream/hub.hpp"
 #include "rt/bridge/spsc_ring.hpp"
 #include "rt/loop/loop.hpp"
-#include "app/codec/design_commands.hpp"
+#include "numerics/design/rotor/controller.hpp"
 
 namespace amb::daemon {
 
@@ -84,7 +84,7 @@ class LiveRig {
 
   /// Configures the loop with `safe` (its PID part) as the safe controller
   /// under `safe_id`, and starts the loop and consumer threads.
-  void start(const codec::ControllerFile& safe, std::uint32_t safe_id, const std::string& safe_name);
+  void start(const design::rotor::Controller& safe, std::uint32_t safe_id, const std::string& safe_name);
   void stop();
 
   /// Where rig events go (trips, swaps, fallbacks, commands); may be null.
@@ -100,7 +100,7 @@ class LiveRig {
   void clear_fault();
   /// Offers a controller (validated against the loop); the loop takes it at
   /// its next tick. Never waits: confirm with active_controller_id().
-  void offer(const codec::ControllerFile& file, std::uint32_t id, const std::string& name);
+  void offer(const design::rotor::Controller& controller, std::uint32_t id, const std::string& name);
   [[nodiscard]] std::uint32_t active_controller_id() const noexcept { return rig_.status().active_controller_id; }
   [[nodiscard]] std::uint32_t safe_controller_id() const noexcept { return safe_id_; }
   [[nodiscard]] double speed_rpm() const noexcept;

@@ -15,8 +15,8 @@
 
 namespace amb::testing {
 
-inline codec::ControllerFile scaled_paper_pid(double kp_scale) {
-  codec::ControllerFile f;
+inline design::rotor::Controller scaled_paper_pid(double kp_scale) {
+  design::rotor::Controller f;
   f.kind = "pid";
   f.name = "PID kp x" + std::to_string(kp_scale);
   f.pid = design::rotor::paper_rig_pid();

@@ -20,8 +20,8 @@
 namespace amb::app {
 namespace {
 
-codec::ControllerFile pid_file(double kp_scale) {
-  codec::ControllerFile f;
+design::rotor::Controller pid_file(double kp_scale) {
+  design::rotor::Controller f;
   f.kind = "pid";
   f.name = "PID x" + std::to_string(kp_scale);
   f.pid = design::rotor::paper_rig_pid();
@@ -39,7 +39,7 @@ RigProfile stiffer_magnets(double kx_scale) {
 // Largest |x| at the AMB sensors over `seconds` on a simulated rig whose
 // magnets have `kx_scale` times the nominal negative stiffness (with sensor
 // noise: a rotor exactly at rest in an unstable equilibrium would stay there).
-double simulated_max_displacement(const codec::ControllerFile& f, double kx_scale, double seconds) {
+double simulated_max_displacement(const design::rotor::Controller& f, double kx_scale, double seconds) {
   campaign::SimRig rig = codec::request_sim_rig(nlohmann::json{{"preset", "paper-rig"},
                                                                {"rig", {{"kx_scale", kx_scale}, {"noise_rms_m", 0.5e-6}}},
                                                                {"controller", codec::to_json(f)}});

@@ -8,6 +8,7 @@
 #include "rt/control/pid.hpp"
 #include "rt/core/error.hpp"
 #include "numerics/design/pid.hpp"
+#include "numerics/design/rotor/controller.hpp"
 #include "numerics/design/rotor/rotor_plant.hpp"
 #include "rt/io/udp_peer.hpp"
 #include "numerics/model/presets.hpp"
@@ -24,11 +25,11 @@ void compare(design::DerivativeDiscretization kind) {
   d.derivative = kind;
   d.output_limit = 1e3;  // the LTI model has no limit
   const auto ss = design::pid_realization(d);
-  ControllerFile f;
+  design::rotor::Controller f;
   f.kind = "pid";
   f.ts_s = d.ts_s;
   f.pid = {d, d};
-  auto c = rt_controller(f, 7);
+  auto c = design::rotor::rt_controller(f, 7);
   std::mt19937 rng(42);
   std::normal_distribution<double> n(0.0, 20e-6);
   Vec x = Vec::Zero(ss.n_states());
@@ -58,10 +59,10 @@ TEST(RigCommand, RtPidRunsTheDesignedPidBackwardEuler) { compare(design::Derivat
 // different summation orders.
 TEST(RigCommand, RtParallelControllerRunsTheDesignedPidPlusLqg) {
   const auto j = run_design_command("design-lqg", {{"preset", "paper-rig"}, {"lqg", {{"preset", "LQG1"}}}});
-  ControllerFile f = controller_from_json(j);
+  design::rotor::Controller f = controller_from_json(j);
   for (auto& p : f.pid) p.output_limit = 1e3;  // the LTI model has no limit
-  const auto model = controller_realization(f, 2);
-  auto c = rt_controller(f, 9);
+  const auto model = design::rotor::controller_realization(f, 2);
+  auto c = design::rotor::rt_controller(f, 9);
   std::mt19937 rng(7);
   std::normal_distribution<double> n(0.0, 20e-6);
   Vec x = Vec::Zero(model.n_states());
@@ -87,7 +88,7 @@ TEST(RigCommand, PlaneControllerIsLaidOutOnBothPlanes) {
   p.B = (Mat(1, 2) << 1, 2).finished();
   p.C = (Mat(2, 1) << 3, 4).finished();
   p.D = (Mat(2, 2) << 5, 6, 7, 8).finished();
-  const auto s = plane_to_loop_layout(p);
+  const auto s = design::rotor::plane_to_loop_layout(p);
   ASSERT_EQ(s.n_states(), 2);
   // Plane x uses loop channels 0 (A x) and 2 (B x); plane y 1 and 3.
   EXPECT_EQ(s.B(0, 0), 1);

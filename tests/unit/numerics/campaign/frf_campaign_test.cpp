@@ -8,9 +8,9 @@
 #include <cstdio>
 
 #include "rt/core/error.hpp"
+#include "numerics/design/rotor/controller.hpp"
 #include "numerics/design/rotor/rotor_plant.hpp"
 #include "numerics/model/presets.hpp"
-#include "app/codec/design_commands.hpp"
 #include "app/codec/rig_command.hpp"
 
 namespace amb::campaign {
@@ -23,11 +23,11 @@ SimRig paper_rig(double noise_rms_m = 0.0, double kx_scale = 1.0, double ki_scal
   r.backend.chain.kx_scale = kx_scale;
   r.backend.chain.ki_scale = ki_scale;
   r.backend.chain.delay_s = delay_s;
-  codec::ControllerFile pid;
+  design::rotor::Controller pid;
   pid.kind = "pid";
   pid.ts_s = 1e-4;
   pid.pid = design::rotor::paper_rig_pid();
-  r.safe_controller = [pid] { return codec::rt_controller(pid, 1); };
+  r.safe_controller = [pid] { return design::rotor::rt_controller(pid, 1); };
   return r;
 }
 

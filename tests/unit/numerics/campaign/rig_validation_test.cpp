@@ -9,10 +9,10 @@
 #include <cstdio>
 
 #include "numerics/campaign/frf_campaign.hpp"
+#include "numerics/design/rotor/controller.hpp"
 #include "numerics/design/rotor/rotor_plant.hpp"
 #include "numerics/ident/excitation.hpp"
 #include "numerics/model/presets.hpp"
-#include "app/codec/design_commands.hpp"
 #include "app/codec/rig_command.hpp"
 
 namespace amb::campaign {
@@ -25,10 +25,10 @@ TEST(RigValidation, RecoversKxKiAndDelayFromAMeasuredFrf) {
   truth.backend.chain.kx_scale = 1.12;
   truth.backend.chain.ki_scale = 0.93;
   truth.backend.chain.delay_s = 150e-6;
-  codec::ControllerFile pid;
+  design::rotor::Controller pid;
   pid.kind = "pid";
   pid.pid = design::rotor::paper_rig_pid();
-  truth.safe_controller = [pid] { return codec::rt_controller(pid, 1); };
+  truth.safe_controller = [pid] { return design::rotor::rt_controller(pid, 1); };
 
   FrfCampaignConfig c;
   c.frequencies_hz = ident::frequency_grid(0.9, 721, 40, ident::Spacing::kLog);

@@ -7,10 +7,10 @@
 
 #include "numerics/campaign/step_test.hpp"
 #include "rt/core/error.hpp"
+#include "numerics/design/rotor/controller.hpp"
 #include "numerics/design/rotor/rotor_plant.hpp"
 #include "numerics/model/fem.hpp"
 #include "numerics/model/presets.hpp"
-#include "app/codec/design_commands.hpp"
 #include "app/codec/rig_command.hpp"
 
 namespace amb::campaign {
@@ -19,10 +19,10 @@ namespace {
 SimRig pid_rig() {
   SimRig r;
   r.backend = codec::paper_rig_sim_config(model::paper_rig());
-  codec::ControllerFile pid;
+  design::rotor::Controller pid;
   pid.kind = "pid";
   pid.pid = design::rotor::paper_rig_pid();
-  r.safe_controller = [pid] { return codec::rt_controller(pid, 1); };
+  r.safe_controller = [pid] { return design::rotor::rt_controller(pid, 1); };
   return r;
 }
 
