@@ -3,7 +3,7 @@
 // - BM_ControllerStep_*: compute time of one controller step on the 4 bearing
 //   channels: PID alone, 6-state state-space alone, and the paper's PID + 6-state
 //   parallel controller (the per-tick budget that matters, 100 us at 10 kHz).
-// - BM_LoopTick_PidPlusSs6_TrivialPlant: one whole RigLoop tick (command
+// - BM_LoopTick_PidPlusSs6_TrivialPlant: one whole ControlLoop tick (command
 //   check, interlocks, PID + 6-state SS, I/O through the virtual backend,
 //   telemetry push) against a trivial plant (a first-order lag per axis; the
 //   full flexible-rotor plant comes later from rt/plant).
@@ -123,7 +123,7 @@ class TrivialPlant final : public amb::loop::IoBackend {
 
 void BM_LoopTick_PidPlusSs6_TrivialPlant(benchmark::State& state) {
   TrivialPlant plant;
-  amb::loop::RigLoop loop;
+  amb::loop::ControlLoop loop;
   amb::loop::LoopConfig cfg;
   cfg.telemetry_capacity = 1024;  // fills and then drops: the push cost stays in the measurement
   loop.configure(cfg, plant, std::make_unique<Controller>(amb::control::make_pid_controller(100, bench_pid())));

@@ -18,7 +18,7 @@ using namespace amb;
 
 struct Bench {
   io::SimBackend backend;
-  loop::RigLoop rig;
+  loop::ControlLoop control_loop;
   std::int64_t k = 0;
   std::vector<loop::TelemetryFrame> sink = std::vector<loop::TelemetryFrame>(4096);
 
@@ -42,17 +42,17 @@ struct Bench {
       f.kind = "pid+lqg";
       f.state_space = d.lqg.controller_discrete;
     }
-    rig.configure(loop::LoopConfig{}, backend, design::rotor::rt_controller(design::rotor::pid_part(f), 1));
-    if (f.state_space) rig.offer_controller(design::rotor::rt_controller(f, 2));
+    control_loop.configure(loop::LoopConfig{}, backend, design::rotor::rt_controller(design::rotor::pid_part(f), 1));
+    if (f.state_space) control_loop.offer_controller(design::rotor::rt_controller(f, 2));
     loop::LoopCommand c;
     c.levitate = true;
     c.speed_command_rad_s = 100.0;
-    rig.command(c);
+    control_loop.command(c);
   }
   void tick() {
-    rig.tick(loop::TickTiming{k, k * 100'000, 0, false});
+    control_loop.tick(loop::TickTiming{k, k * 100'000, 0, false});
     ++k;
-    if ((k & 1023) == 0) rig.telemetry().pop_bulk(sink.data(), sink.size());
+    if ((k & 1023) == 0) control_loop.telemetry().pop_bulk(sink.data(), sink.size());
   }
 };
 
@@ -61,7 +61,7 @@ void BM_RigTick(benchmark::State& st) {
   for (int i = 0; i < 2000; ++i) b.tick();  // lift-off
   for (auto _ : st) b.tick();
   st.counters["plant_states"] = b.backend.n_states();
-  st.counters["controller_id"] = b.rig.status().active_controller_id;
+  st.counters["controller_id"] = b.control_loop.status().active_controller_id;
   st.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RigTick)->Arg(0)->Arg(1)->ArgNames({"lqg"})->Unit(benchmark::kNanosecond);

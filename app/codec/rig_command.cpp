@@ -85,10 +85,10 @@ design::rotor::Controller rig_controller(const json& req, double ts_s) {
 // The loop's safe controller is the PID part; a PID + state-space
 // controller is offered on top and taken over at the first tick, exactly
 // as a swap on the running rig (and a trip falls back to the PID).
-void configure_rig_loop(loop::RigLoop& rig, const loop::LoopConfig& lc, loop::IoBackend& backend,
+void configure_loop(loop::ControlLoop& control_loop, const loop::LoopConfig& lc, loop::IoBackend& backend,
                         const design::rotor::Controller& cf) {
-  rig.configure(lc, backend, design::rotor::rt_controller(design::rotor::pid_part(cf), 1));
-  if (cf.state_space && !rig.offer_controller(design::rotor::rt_controller(cf, 2)))
+  control_loop.configure(lc, backend, design::rotor::rt_controller(design::rotor::pid_part(cf), 1));
+  if (cf.state_space && !control_loop.offer_controller(design::rotor::rt_controller(cf, 2)))
     throw ConfigError("/controller", "the loop did not accept the controller");
 }
 
@@ -96,7 +96,7 @@ void configure_rig_loop(loop::RigLoop& rig, const loop::LoopConfig& lc, loop::Io
 /// largest sensor displacements and orbit radii after the lift-off transient.
 class TelemetryWatch {
  public:
-  explicit TelemetryWatch(loop::RigLoop& rig) : rig_(rig), thread_([this] { consume(); }) {}
+  explicit TelemetryWatch(loop::ControlLoop& control_loop) : loop_(control_loop), thread_([this] { consume(); }) {}
   ~TelemetryWatch() { finish(); }
   TelemetryWatch(const TelemetryWatch&) = delete;
   TelemetryWatch& operator=(const TelemetryWatch&) = delete;
@@ -115,7 +115,7 @@ class TelemetryWatch {
   void consume() {
     std::vector<loop::TelemetryFrame> buf(1024);
     auto drain = [&] {
-      while (std::size_t n = rig_.telemetry().pop_bulk(buf.data(), buf.size())) {
+      while (std::size_t n = loop_.telemetry().pop_bulk(buf.data(), buf.size())) {
         frames += n;
         for (std::size_t i = 0; i < n; ++i) {
           const auto& f = buf[i];
@@ -133,21 +133,21 @@ class TelemetryWatch {
     drain();
   }
 
-  loop::RigLoop& rig_;
+  loop::ControlLoop& loop_;
   std::atomic<bool> done_{false};
   std::thread thread_;  // last: starts once the members it uses exist
 };
 
 /// The run on the requested clock: real time (with the RT policy asked for)
 /// or the virtual clock, as fast as possible.
-loop::RunSummary run_on_clock(const json& req, bool realtime, loop::RigLoop& rig, std::int64_t period_ns,
+loop::RunSummary run_on_clock(const json& req, bool realtime, loop::ControlLoop& control_loop, std::int64_t period_ns,
                               std::int64_t n_ticks, loop::LoopStats& stats, const std::atomic<bool>* stop,
                               json& policy) {
   if (realtime) {
     loop::RtPolicyRequest pr;
     pr.cpu = req.value("cpu", -1);
     pr.priority = req.value("priority", 80);
-    const auto run = loop::run_realtime(rig, period_ns, n_ticks, pr, stats, stop);
+    const auto run = loop::run_realtime(control_loop, period_ns, n_ticks, pr, stats, stop);
     policy = {{"policy", run.policy.policy}, {"priority", run.policy.priority}, {"cpu", run.policy.cpu},
               {"memory_locked", run.policy.memory_locked}, {"summary", run.policy.summary()},
               {"sched_error", run.policy.sched_error}, {"mlock_error", run.policy.mlock_error}};
@@ -155,7 +155,7 @@ loop::RunSummary run_on_clock(const json& req, bool realtime, loop::RigLoop& rig
   }
   loop::VirtualClock clock;
   policy = {{"policy", "virtual clock (as fast as possible)"}};
-  return loop::run_loop(clock, rig, period_ns, n_ticks, stats, stop);
+  return loop::run_loop(clock, control_loop, period_ns, n_ticks, stats, stop);
 }
 
 }  // namespace
@@ -188,21 +188,22 @@ json run_rig(const json& req, const std::atomic<bool>* stop) {
 
   loop::LoopConfig lc;
   lc.period_ns = static_cast<std::int64_t>(std::llround(loop_design.ts_s * 1e9));
-  loop::RigLoop rig;
-  configure_rig_loop(rig, lc, *rb.backend, cf);
+  loop::ControlLoop control_loop;
+  configure_loop(control_loop, lc, *rb.backend, cf);
   loop::LoopCommand cmd;
   cmd.levitate = true;
   cmd.speed_command_rad_s = speed_rad_s;
-  rig.command(cmd);
+  control_loop.command(cmd);
 
   const std::int64_t n_ticks = static_cast<std::int64_t>(std::llround(seconds / loop_design.ts_s));
   loop::LoopStats stats;
-  TelemetryWatch watch(rig);
+  TelemetryWatch watch(control_loop);
   json policy;
-  const loop::RunSummary summary = run_on_clock(req, realtime, rig, lc.period_ns, n_ticks, stats, stop, policy);
+  const loop::RunSummary summary =
+      run_on_clock(req, realtime, control_loop, lc.period_ns, n_ticks, stats, stop, policy);
   watch.finish();
-  rig.collect_retired();
-  const auto st = rig.status();
+  control_loop.collect_retired();
+  const auto st = control_loop.status();
   json out;
   out["mode"] = realtime ? "realtime" : "virtual";
   out["stopped"] = stop != nullptr && stop->load() && summary.ticks_scheduled < n_ticks;

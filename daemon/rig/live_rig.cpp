@@ -73,13 +73,13 @@ void LiveRig::start(const design::rotor::Controller& safe_controller, std::uint3
     lc.watchdog_max_gap_s = options_.watchdog_max_gap_s;
     lc.watchdog_missed_fraction = options_.watchdog_missed_fraction;
   }
-  rig_.configure(lc, *backend_, design::rotor::rt_controller(design::rotor::pid_part(safe_controller), safe_id));
+  loop_.configure(lc, *backend_, design::rotor::rt_controller(design::rotor::pid_part(safe_controller), safe_id));
   safe_id_ = safe_id;
   {
     std::lock_guard lock(mutex_);
     names_[safe_id] = safe_name;
     cmd_.levitate = options_.levitate_at_start;
-    rig_.command(cmd_);
+    loop_.command(cmd_);
   }
   started_ = true;
   loop_thread_ = std::thread([this, period = lc.period_ns] {
@@ -90,7 +90,7 @@ void LiveRig::start(const design::rotor::Controller& safe_controller, std::uint3
       policy_ready_ = true;
     }
     loop::MonotonicClock clock;
-    loop::run_loop(clock, rig_, period, INT64_MAX / 4, stats_, &stop_, 0, pacing_);
+    loop::run_loop(clock, loop_, period, INT64_MAX / 4, stats_, &stop_, 0, pacing_);
   });
   consumer_thread_ = std::thread([this] { consume(); });
 }
@@ -100,7 +100,7 @@ void LiveRig::stop() {
   stop_ = true;
   if (loop_thread_.joinable()) loop_thread_.join();
   if (consumer_thread_.joinable()) consumer_thread_.join();
-  rig_.collect_retired();
+  loop_.collect_retired();
 }
 
 void LiveRig::consume() {
@@ -108,7 +108,7 @@ void LiveRig::consume() {
   auto last_state = std::chrono::steady_clock::now() - std::chrono::seconds(1);
   while (!stop_.load(std::memory_order_relaxed)) {
     std::size_t total = 0;
-    while (std::size_t n = rig_.telemetry().pop_bulk(buf.data(), buf.size())) {
+    while (std::size_t n = loop_.telemetry().pop_bulk(buf.data(), buf.size())) {
       {
         std::lock_guard tap_lock(tap_mutex_);
         if (tap_)
@@ -125,7 +125,7 @@ void LiveRig::consume() {
       last_state = now;
       {
         std::lock_guard lock(mutex_);
-        rig_.collect_retired();
+        loop_.collect_retired();
       }
       note_counters();
       update_realtime_factor();
@@ -153,7 +153,7 @@ void LiveRig::campaign_command(double speed_command_rad_s, const loop::Excitatio
   std::lock_guard lock(mutex_);
   cmd_.speed_command_rad_s = speed_command_rad_s;
   cmd_.excitation = excitation;
-  rig_.command(cmd_);
+  loop_.command(cmd_);
 }
 
 loop::LoopCommand LiveRig::command() const {
@@ -166,7 +166,7 @@ void LiveRig::levitate() {
     std::lock_guard lock(mutex_);
     cmd_.levitate = true;
     cmd_.stop = loop::StopMode::kNone;
-    rig_.command(cmd_);
+    loop_.command(cmd_);
   }
   record("command", "info", "levitate", json::object());
 }
@@ -177,7 +177,7 @@ void LiveRig::stop_rotor() {
     cmd_.stop = loop::StopMode::kRamp;
     cmd_.speed_command_rad_s = 0.0;
     cmd_.excitation = loop::Excitation{};
-    rig_.command(cmd_);
+    loop_.command(cmd_);
   }
   record("command", "info", "stop", {{"decel_rpm_s", options_.stop_decel_rpm_s}});
 }
@@ -189,7 +189,7 @@ void LiveRig::emergency_stop() {
     cmd_.levitate = false;
     cmd_.speed_command_rad_s = 0.0;
     cmd_.excitation = loop::Excitation{};
-    rig_.command(cmd_);
+    loop_.command(cmd_);
   }
   record("command", "warning", "emergency_stop", json::object());
 }
@@ -198,17 +198,17 @@ void LiveRig::set_speed_rpm(double rpm) {
   {
     std::lock_guard lock(mutex_);
     cmd_.speed_command_rad_s = rpm_to_rad_s(rpm);
-    rig_.command(cmd_);
+    loop_.command(cmd_);
   }
   record("command", "info", "speed", {{"speed_command_rpm", rpm}});
 }
 
 void LiveRig::clear_fault() {
-  const auto st = rig_.status();
+  const auto st = loop_.status();
   {
     std::lock_guard lock(mutex_);
     ++cmd_.clear_fault_request;
-    rig_.command(cmd_);
+    loop_.command(cmd_);
   }
   if (events_ != nullptr) events_->clear_alarm();
   record("command", "info", "clear_fault", {{"fault", loop::to_string(st.fault_cause)}});
@@ -217,9 +217,9 @@ void LiveRig::clear_fault() {
 void LiveRig::offer(const design::rotor::Controller& controller, std::uint32_t id, const std::string& name) {
   std::lock_guard lock(mutex_);
   auto c = design::rotor::rt_controller(controller, id);
-  rig_.validate_controller(*c);
+  loop_.validate_controller(*c);
   names_[id] = name;
-  rig_.offer_controller(std::move(c));
+  loop_.offer_controller(std::move(c));
 }
 
 double LiveRig::speed_rpm() const noexcept { return rad_s_to_rpm(speed_rad_s_.load(std::memory_order_relaxed)); }
@@ -238,7 +238,7 @@ std::string LiveRig::controller_name(std::uint32_t id) const {
 void LiveRig::record(const std::string& kind, const std::string& severity, const std::string& cause, json detail,
                      std::optional<std::uint32_t> controller_id) {
   if (events_ == nullptr) return;
-  const std::uint32_t id = controller_id.value_or(rig_.status().active_controller_id);
+  const std::uint32_t id = controller_id.value_or(loop_.status().active_controller_id);
   Store::RigEvent e;
   e.kind = kind;
   e.severity = severity;
@@ -260,7 +260,7 @@ void LiveRig::note_frames(const loop::TelemetryFrame* frames, std::size_t n) {
     speed_rad_s_.store(f.speed_rad_s, std::memory_order_relaxed);
     const json at = {{"tick", f.tick}, {"t_s", f.t_s}};
     if (f.status_flags & loop::kFlagFallback) {
-      const auto st = rig_.status();
+      const auto st = loop_.status();
       json d = at;
       d["from_controller_id"] = st.last_fallback_from_id;
       d["from_controller"] = controller_name(st.last_fallback_from_id);
@@ -280,7 +280,7 @@ void LiveRig::note_frames(const loop::TelemetryFrame* frames, std::size_t n) {
 
 // Frames the ring dropped may have carried a mark: the counters catch those.
 void LiveRig::note_counters() {
-  const auto st = rig_.status();
+  const auto st = loop_.status();
   if (st.trips > seen_trips_) {
     record("trip", "alarm", loop::to_string(st.fault_cause), {{"from_counters", true}});
     seen_trips_ = st.trips;
@@ -298,7 +298,7 @@ void LiveRig::update_realtime_factor() {
   const std::uint64_t ticks = stats_.ticks.load(std::memory_order_relaxed);
   const std::int64_t lag = stats_.lag_ns.load(std::memory_order_relaxed);
   if (rtf_at_ != std::chrono::steady_clock::time_point{} && ticks > rtf_ticks_) {
-    const double rig_s = static_cast<double>(ticks - rtf_ticks_) * rig_.config().period_s();
+    const double rig_s = static_cast<double>(ticks - rtf_ticks_) * loop_.config().period_s();
     const double wall_s = std::chrono::duration<double>(now - rtf_at_).count();
     realtime_factor_.store(pacing_ == loop::Pacing::kSimulated ? rig_s / wall_s : 1.0, std::memory_order_relaxed);
   }
@@ -307,7 +307,7 @@ void LiveRig::update_realtime_factor() {
   rtf_at_ = now;
 }
 
-std::string LiveRig::lifecycle() const { return loop::to_string(rig_.status().lifecycle); }
+std::string LiveRig::lifecycle() const { return loop::to_string(loop_.status().lifecycle); }
 
 json LiveRig::policy() const {
   std::lock_guard lock(mutex_);
@@ -327,7 +327,7 @@ std::optional<std::int64_t> LiveRig::owner() const {
 }
 
 json LiveRig::state() const {
-  const auto st = rig_.status();
+  const auto st = loop_.status();
   json faults = json::array();
   for (int c = 1; c <= static_cast<int>(loop::FaultCause::kLiftoffTimeout); ++c) {
     const auto cause = static_cast<loop::FaultCause>(c);

@@ -1,6 +1,6 @@
 // The live rig: the 10 kHz loop the daemon supervises, always running.
 //
-// Wiring is that of `amb rig` (app/codec/rig_command.cpp): a RigLoop on
+// Wiring is that of `amb rig` (app/codec/rig_command.cpp): a ControlLoop on
 // a SimBackend playing the paper rig (speed follows the loop's speed
 // command) or on the UdpBackend, the paper PID as the safe controller, swaps
 // offered through the loop's mailbox, and a consumer thread draining the
@@ -101,7 +101,7 @@ class LiveRig {
   /// Offers a controller (validated against the loop); the loop takes it at
   /// its next tick. Never waits: confirm with active_controller_id().
   void offer(const design::rotor::Controller& controller, std::uint32_t id, const std::string& name);
-  [[nodiscard]] std::uint32_t active_controller_id() const noexcept { return rig_.status().active_controller_id; }
+  [[nodiscard]] std::uint32_t active_controller_id() const noexcept { return loop_.status().active_controller_id; }
   [[nodiscard]] std::uint32_t safe_controller_id() const noexcept { return safe_id_; }
   [[nodiscard]] double speed_rpm() const noexcept;
   [[nodiscard]] bool deadline_paced() const noexcept { return pacing_ == loop::Pacing::kDeadline; }
@@ -129,11 +129,11 @@ class LiveRig {
   /// and fault requests unchanged.
   void campaign_command(double speed_command_rad_s, const loop::Excitation& excitation);
   [[nodiscard]] loop::LoopCommand command() const;
-  [[nodiscard]] loop::LoopStatus status() const noexcept { return rig_.status(); }
-  std::span<double> excitation_table(int slot) noexcept { return rig_.excitation_table(slot); }
-  [[nodiscard]] int excitation_slot_in_use() const noexcept { return rig_.excitation_slot_in_use(); }
-  [[nodiscard]] double period_s() const noexcept { return rig_.config().period_s(); }
-  [[nodiscard]] double amplifier_limit_A() const noexcept { return rig_.config().amplifier_limit_A; }
+  [[nodiscard]] loop::LoopStatus status() const noexcept { return loop_.status(); }
+  std::span<double> excitation_table(int slot) noexcept { return loop_.excitation_table(slot); }
+  [[nodiscard]] int excitation_slot_in_use() const noexcept { return loop_.excitation_slot_in_use(); }
+  [[nodiscard]] double period_s() const noexcept { return loop_.config().period_s(); }
+  [[nodiscard]] double amplifier_limit_A() const noexcept { return loop_.config().amplifier_limit_A; }
 
  private:
   void consume();
@@ -148,7 +148,7 @@ class LiveRig {
   LiveRigOptions options_;
   StreamHub& hub_;
   std::unique_ptr<loop::IoBackend> backend_;
-  loop::RigLoop rig_;
+  loop::ControlLoop loop_;
   loop::LoopStats stats_;
   std::atomic<bool> stop_{false}, started_{false};
   std::thread loop_thread_, consumer_thread_;

@@ -6,7 +6,7 @@
 #include <string>
 #include <unsupported/Eigen/FFT>
 
-#include "numerics/campaign/parallel.hpp"
+#include "numerics/campaign/workers.hpp"
 #include "rt/core/error.hpp"
 #include "numerics/ident/excitation.hpp"
 #include "numerics/ident/sine_fit.hpp"

@@ -17,7 +17,7 @@
 // records so that each record spans the band; phasors by a DFT of whole
 // periods, noise from the unexcited bins next to each tone.
 //
-// Parallel: frequency points (or multisine records) are independent: each
+// Workers: frequency points (or multisine records) are independent: each
 // starts from restart() with a seed derived from its index, on a session
 // owned by one worker. Workers take the next index from an atomic counter;
 // results are emitted in index order on the calling thread. Same numbers

@@ -24,7 +24,7 @@ void RigSession::restart(std::uint64_t noise_seed) {
 }
 
 void RigSession::start_loop() {
-  loop_ = std::make_unique<loop::RigLoop>();
+  loop_ = std::make_unique<loop::ControlLoop>();
   loop_->configure(rig_.loop, *backend_, rig_.safe_controller());
   if (rig_.controller && !loop_->offer_controller(rig_.controller()))
     throw ConfigError("/controller", "the loop did not take the controller");

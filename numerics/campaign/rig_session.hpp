@@ -1,13 +1,13 @@
 // One simulated rig driven as fast as possible: the campaigns' rig.
 //
-// A campaign runs on the same RigLoop tick (controller, interlocks,
+// A campaign runs on the same ControlLoop tick (controller, interlocks,
 // excitation, telemetry) and the same SimBackend a live rig uses; only the
 // clock is virtual (DESIGN.md section 1: one step function, many drivers).
 // The session runs the loop in chunks no longer than half the telemetry
 // ring and drains the ring between chunks on the same thread, so no frame is
 // ever dropped and no consumer thread is needed: every campaign worker owns
-// one session and sessions share nothing, which is what makes a parallel
-// campaign give the same numbers whatever the thread count.
+// one session and sessions share nothing, which is what makes a campaign on
+// several workers give the same numbers whatever the thread count.
 //
 // restart() puts the rig back into a known state (plant at rest in its
 // equilibrium, tick 0, fresh controllers, noise from a given seed, levitated)
@@ -62,14 +62,14 @@ class RigSession final : public RigDriver {
   [[nodiscard]] bool drive_ramps() const noexcept override { return true; }
   [[nodiscard]] double amplifier_limit_A() const noexcept override { return rig_.loop.amplifier_limit_A; }
   [[nodiscard]] io::SimBackend& backend() noexcept { return *backend_; }
-  [[nodiscard]] loop::RigLoop& loop() noexcept { return *loop_; }
+  [[nodiscard]] loop::ControlLoop& loop() noexcept { return *loop_; }
   [[nodiscard]] const loop::LoopStats& stats() const noexcept { return stats_; }
 
  private:
   void start_loop();
   SimRig rig_;
   std::unique_ptr<io::SimBackend> backend_;
-  std::unique_ptr<loop::RigLoop> loop_;  // anew per restart: a levitated loop cannot be reconfigured
+  std::unique_ptr<loop::ControlLoop> loop_;  // anew per restart: a levitated loop cannot be reconfigured
   loop::VirtualClock clock_;
   loop::LoopStats stats_;
   loop::LoopCommand command_{};

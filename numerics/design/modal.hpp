@@ -31,7 +31,7 @@
 // equal modes) are handled: eigenvalues that agree to a relative 1e-8 are
 // treated as one cluster whose invariant subspace basis is taken from the
 // null space of (A - lambda I) (SVD), which is well defined when A is
-// diagonalisable, rather than from the nearly parallel Schur-based
+// diagonalisable, rather than from the nearly collinear Schur-based
 // eigenvectors. Defective (non-diagonalisable) A is reported as NumericError.
 #pragma once
 

@@ -53,14 +53,14 @@ const char* to_string(StopMode m) noexcept {
   return "unknown";
 }
 
-RigLoop::~RigLoop() {
+ControlLoop::~ControlLoop() {
   // The loop is stopped: whatever it still holds is freed here, off the RT path.
   if (active_ != nullptr && active_ != safe_.get()) delete active_;
   if (trial_previous_ != nullptr && trial_previous_ != safe_.get() && trial_previous_ != active_) delete trial_previous_;
   for (auto* o : orphans_) delete o;
 }
 
-void RigLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr<Controller> safe_pid) {
+void ControlLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr<Controller> safe_pid) {
   if (lifecycle() == LifecycleState::kLevitated || lifecycle() == LifecycleState::kFault)
     throw ConfigError("", "configure() only when not levitated and not faulted");
   if (config.period_ns <= 0) throw ConfigError("/period_ns", "must be > 0");
@@ -129,12 +129,12 @@ void RigLoop::configure(const LoopConfig& config, IoBackend& io, std::unique_ptr
   set_lifecycle(LifecycleState::kConfigured);
 }
 
-std::span<double> RigLoop::excitation_table(int slot) noexcept {
+std::span<double> ControlLoop::excitation_table(int slot) noexcept {
   if (slot < 0 || slot > 1) return {};
   return {excitation_tables_[static_cast<std::size_t>(slot)]};
 }
 
-double RigLoop::excitation_value(std::int64_t k) noexcept {
+double ControlLoop::excitation_value(std::int64_t k) noexcept {
   const Excitation& e = cmd_.excitation;
   int slot = -1;
   double v = 0.0;
@@ -155,7 +155,7 @@ double RigLoop::excitation_value(std::int64_t k) noexcept {
   return v;
 }
 
-void RigLoop::validate_controller(const Controller& c) const {
+void ControlLoop::validate_controller(const Controller& c) const {
   const double T = config_.period_s();
   if (std::abs(c.params.ts_s - T) > 1e-9 * T)
     throw ConfigError("/ts_s", "controller sample time " + std::to_string(c.params.ts_s) + " s differs from the loop period " +
@@ -166,14 +166,14 @@ void RigLoop::validate_controller(const Controller& c) const {
       throw ConfigError("/limits/" + std::to_string(i), "command limits exceed the amplifier limit");
 }
 
-bool RigLoop::offer_controller(std::unique_ptr<Controller> c) {
+bool ControlLoop::offer_controller(std::unique_ptr<Controller> c) {
   if (!mailbox_) throw ConfigError("", "loop not configured");
   if (!c) throw ConfigError("", "null controller");
   validate_controller(*c);
   return mailbox_->offer(std::move(c));
 }
 
-LoopStatus RigLoop::status() const noexcept {
+LoopStatus ControlLoop::status() const noexcept {
   LoopStatus s;
   s.lifecycle = lifecycle();
   s.fault_cause = fault_cause_.load(std::memory_order_relaxed);
@@ -193,7 +193,7 @@ LoopStatus RigLoop::status() const noexcept {
   return s;
 }
 
-void RigLoop::retire_or_orphan(Controller* c) noexcept {
+void ControlLoop::retire_or_orphan(Controller* c) noexcept {
   if (c == nullptr || c == safe_.get()) return;
   if (mailbox_->retire(c)) return;
   for (auto*& o : orphans_) {
@@ -208,14 +208,14 @@ void RigLoop::retire_or_orphan(Controller* c) noexcept {
   orphans_.back() = c;
 }
 
-void RigLoop::end_trial() noexcept {
+void ControlLoop::end_trial() noexcept {
   trial_previous_ = nullptr;
   trial_active_.store(false, std::memory_order_relaxed);
   trial_previous_id_.store(0, std::memory_order_relaxed);
   trial_remaining_s_.store(0.0, std::memory_order_relaxed);
 }
 
-void RigLoop::trip(FaultCause cause, std::uint32_t& flags) noexcept {
+void ControlLoop::trip(FaultCause cause, std::uint32_t& flags) noexcept {
   fault_bits_.store(fault_bits_.load(std::memory_order_relaxed) | fault_bit(cause), std::memory_order_relaxed);
   if (lifecycle() == LifecycleState::kFault) return;  // already latched: keep the first cause
   fault_cause_.store(cause, std::memory_order_relaxed);
@@ -235,7 +235,7 @@ void RigLoop::trip(FaultCause cause, std::uint32_t& flags) noexcept {
 }
 
 // Commands and lifecycle transitions.
-void RigLoop::apply_command(double t_s) noexcept {
+void ControlLoop::apply_command(double t_s) noexcept {
   if (commands_.take()) cmd_ = commands_.front();
   if (cmd_.clear_fault_request != clear_seen_) {
     clear_seen_ = cmd_.clear_fault_request;
@@ -276,7 +276,7 @@ void RigLoop::apply_command(double t_s) noexcept {
 
 // Controller swap at the tick boundary (never while a fault is latched). With
 // a trial window the replaced controller is kept as the fallback.
-void RigLoop::take_swap(double t_s, std::uint32_t& flags) noexcept {
+void ControlLoop::take_swap(double t_s, std::uint32_t& flags) noexcept {
   if (lifecycle() == LifecycleState::kFault) return;
   Controller* next = mailbox_->take_newest();
   if (next == nullptr) return;
@@ -298,7 +298,7 @@ void RigLoop::take_swap(double t_s, std::uint32_t& flags) noexcept {
   flags |= kFlagSwapped;
 }
 
-void RigLoop::check_watchdog(const TickTiming& timing, std::uint32_t& flags) noexcept {
+void ControlLoop::check_watchdog(const TickTiming& timing, std::uint32_t& flags) noexcept {
   if (static_cast<int>(timing.consecutive_overruns) >= config_.watchdog_overruns) trip(FaultCause::kWatchdog, flags);
   const double T = config_.period_s();
   const auto missed = static_cast<double>(timing.missed_periods);
@@ -314,7 +314,7 @@ void RigLoop::check_watchdog(const TickTiming& timing, std::uint32_t& flags) noe
 
 // Sensors and interlocks, before the controller so a trip acts in this tick.
 // Returns whether the measurement is usable.
-bool RigLoop::read_and_check(const TickTiming& timing, double t_s, std::uint32_t& flags) noexcept {
+bool ControlLoop::read_and_check(const TickTiming& timing, double t_s, std::uint32_t& flags) noexcept {
   const StepStatus read_status = io_->read_sensors(t_s, sensors_);
   bool sensors_valid = !control::is_error(read_status);
   for (int i = 0; i < kAxes && sensors_valid; ++i) {
@@ -345,7 +345,7 @@ bool RigLoop::read_and_check(const TickTiming& timing, double t_s, std::uint32_t
 }
 
 // The trial window's watch: fall back before the interlocks would trip.
-void RigLoop::watch_trial(double t_s, std::uint32_t& flags) noexcept {
+void ControlLoop::watch_trial(double t_s, std::uint32_t& flags) noexcept {
   if (trial_previous_ == nullptr) return;
   if (t_s >= trial_end_s_) {
     retire_or_orphan(trial_previous_);
@@ -374,7 +374,7 @@ void RigLoop::watch_trial(double t_s, std::uint32_t& flags) noexcept {
   flags |= kFlagFallback;
 }
 
-void RigLoop::step_controller(std::uint32_t& flags) noexcept {
+void ControlLoop::step_controller(std::uint32_t& flags) noexcept {
   if (!levitating_) {
     u_.setZero();
     last_step_ = StepStatus::kOk;
@@ -392,7 +392,7 @@ void RigLoop::step_controller(std::uint32_t& flags) noexcept {
   flags |= kFlagLevitating;
 }
 
-double RigLoop::add_excitation(std::int64_t tick) noexcept {
+double ControlLoop::add_excitation(std::int64_t tick) noexcept {
   double excitation = 0.0;
   if (levitating_ && lifecycle() == LifecycleState::kLevitated) {
     excitation = excitation_value(tick);
@@ -405,7 +405,7 @@ double RigLoop::add_excitation(std::int64_t tick) noexcept {
 
 // Actuators. Speed goes to zero while a fault is latched or on an emergency
 // stop, and follows the ramp during a stop.
-void RigLoop::write_actuators(double t_s, std::uint32_t& flags) noexcept {
+void ControlLoop::write_actuators(double t_s, std::uint32_t& flags) noexcept {
   const bool fault = lifecycle() == LifecycleState::kFault;
   double speed = cmd_.speed_command_rad_s;
   if (fault || cmd_.stop == StopMode::kEmergency) speed = 0.0;
@@ -420,7 +420,7 @@ void RigLoop::write_actuators(double t_s, std::uint32_t& flags) noexcept {
 }
 
 // Telemetry (drop + count when the daemon falls behind).
-void RigLoop::publish(const TickTiming& timing, double t_s, double excitation, std::uint32_t flags) noexcept {
+void ControlLoop::publish(const TickTiming& timing, double t_s, double excitation, std::uint32_t flags) noexcept {
   TelemetryFrame f;
   f.tick = static_cast<std::uint64_t>(timing.tick);
   f.t_s = t_s;
@@ -440,7 +440,7 @@ void RigLoop::publish(const TickTiming& timing, double t_s, double excitation, s
   telemetry_->push(f);
 }
 
-void RigLoop::tick(const TickTiming& timing) noexcept {
+void ControlLoop::tick(const TickTiming& timing) noexcept {
   if (lifecycle() == LifecycleState::kUnconfigured) return;
   // Division, not * 1e-9: the quotient is correctly rounded, so t_s is the
   // double nearest to k T (e.g. exactly the literal 1.2344 for k T = 1.2344 s).

@@ -2,7 +2,7 @@
 // the driver that runs it against a real or a virtual clock.
 //
 // Two pieces:
-//  - RigLoop is the tick body. One tick = take the newest command, maybe swap
+//  - ControlLoop is the tick body. One tick = take the newest command, maybe swap
 //    the controller (bumpless, rt/control/controller.hpp), read sensors, check
 //    interlocks, step the controller, write currents, push one telemetry frame.
 //    It holds everything preallocated at configure(); tick() is noexcept and
@@ -244,12 +244,12 @@ struct LoopStatus {
   StopMode stop = StopMode::kNone;
 };
 
-class RigLoop {
+class ControlLoop {
  public:
-  RigLoop() = default;
-  ~RigLoop();
-  RigLoop(const RigLoop&) = delete;
-  RigLoop& operator=(const RigLoop&) = delete;
+  ControlLoop() = default;
+  ~ControlLoop();
+  ControlLoop(const ControlLoop&) = delete;
+  ControlLoop& operator=(const ControlLoop&) = delete;
 
   // ---- configuration (not concurrently with tick) ----
 

@@ -1,4 +1,4 @@
-// The real RigLoop over UdpBackend against UdpRigPeer on another thread
+// The real ControlLoop over UdpBackend against UdpRigPeer on another thread
 // (loopback), the peer simulating the point-mass rig the loop's tests use.
 //
 // Timeouts are generous (seconds) where only good packets are expected, and
@@ -27,7 +27,7 @@ using loop::FaultCause;
 using loop::LifecycleState;
 using loop::LoopConfig;
 using loop::LoopStats;
-using loop::RigLoop;
+using loop::ControlLoop;
 using loop::TelemetryFrame;
 using loop::VirtualClock;
 
@@ -39,7 +39,7 @@ std::unique_ptr<control::Controller> safe_pid() {
       control::make_pid_controller(100, loop::testing::levitation_pid_config()));
 }
 
-std::vector<TelemetryFrame> drain(RigLoop& loop) {
+std::vector<TelemetryFrame> drain(ControlLoop& loop) {
   std::vector<TelemetryFrame> frames(20000);
   frames.resize(loop.telemetry().pop_bulk(frames.data(), frames.size()));
   return frames;
@@ -50,7 +50,7 @@ struct UdpRig {
   PointMassRig plant;
   UdpRigPeer peer{UdpRigPeerConfig{}, plant};
   std::unique_ptr<UdpBackend> backend;
-  RigLoop loop;
+  ControlLoop loop;
 
   explicit UdpRig(std::int64_t timeout_ns = kGenerousTimeoutNs, LoopConfig cfg = LoopConfig{}) {
     UdpBackendConfig bc;
@@ -111,7 +111,7 @@ TEST(UdpLoop, LevitatesOverUdpBitForBitLikeTheInProcessPlant) {
 
   // Reference: the same loop driving the same plant directly.
   PointMassRig direct_plant;
-  RigLoop direct;
+  ControlLoop direct;
   direct.configure(LoopConfig{}, direct_plant, safe_pid());
   loop::LoopCommand cmd;
   cmd.levitate = true;
@@ -242,7 +242,7 @@ TEST(UdpLoop, CorruptedChecksumIsRejectedAndTrips) {
 TEST(UdpLoop, SkippedTicksResynchroniseWithoutAFault) {
   UdpRig rig;
   PointMassRig direct_plant;
-  RigLoop direct;
+  ControlLoop direct;
   direct.configure(LoopConfig{}, direct_plant, safe_pid());
   loop::LoopCommand cmd;
   cmd.levitate = true;
@@ -303,7 +303,7 @@ TEST(UdpLoop, BackendCallsNeverAllocate) {
   bc.receive_timeout_ns = kGenerousTimeoutNs;
   UdpBackend backend(bc);
   AllocationCountingBackend counting(backend);
-  RigLoop loop;
+  ControlLoop loop;
   LoopConfig cfg;
   loop.configure(cfg, counting, safe_pid());
   loop::LoopCommand cmd;

@@ -32,7 +32,7 @@ std::unique_ptr<control::Controller> pid(std::uint32_t id, double kp) {
 
 struct Bench {
   io::PointMassRig plant;
-  RigLoop loop;
+  ControlLoop loop;
   VirtualClock clock;
   LoopStats stats;
   std::int64_t k = 0;
@@ -64,7 +64,7 @@ struct Bench {
 
 // A body that takes `extra_ns` longer on each tick in `slow`.
 struct LateBody {
-  RigLoop* loop;
+  ControlLoop* loop;
   VirtualClock* clock;
   std::int64_t from, to, extra_ns;
   void tick(const TickTiming& t) noexcept {
@@ -129,7 +129,7 @@ TEST(RigLoopWatchdog, ManyShortGapsTripTheMissedFraction) {
   // Every 4th tick overruns by just over a period (exactly one would end on
   // the deadline, not an overrun): 1 missed in 4 = 25 % > 10 %.
   struct Every4 {
-    RigLoop* loop;
+    ControlLoop* loop;
     VirtualClock* clock;
     void tick(const TickTiming& t) noexcept {
       loop->tick(t);

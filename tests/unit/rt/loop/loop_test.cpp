@@ -109,7 +109,7 @@ TEST(RunLoop, CountsMissedPeriodsAndSkipsAhead) {
 }
 
 struct RigWithSlowTicks {
-  RigLoop* loop;
+  ControlLoop* loop;
   VirtualClock* clock;
   std::set<std::int64_t> slow;  // these ticks take 1.5 P
   void tick(const TickTiming& t) noexcept {
@@ -118,7 +118,7 @@ struct RigWithSlowTicks {
   }
 };
 
-std::vector<TelemetryFrame> drain(RigLoop& loop) {
+std::vector<TelemetryFrame> drain(ControlLoop& loop) {
   std::vector<TelemetryFrame> out(20000);
   out.resize(loop.telemetry().pop_bulk(out.data(), out.size()));
   return out;
@@ -277,7 +277,7 @@ TEST(RigLoop, LiftoffFromRestArmsTheTouchdownInterlock) {
 
 TEST(RigLoop, LifecycleTransitions) {
   io::PointMassRig plant;
-  RigLoop loop;
+  ControlLoop loop;
   EXPECT_EQ(loop.status().lifecycle, LifecycleState::kUnconfigured);
   loop.tick(TickTiming{});  // does nothing before configure
   EXPECT_EQ(plant.reads(), 0);

@@ -1,4 +1,4 @@
-// A RigLoop wired to the point-mass rig (rt/io/point_mass_rig.hpp), ticked by hand.
+// A ControlLoop wired to the point-mass rig (rt/io/point_mass_rig.hpp), ticked by hand.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -17,7 +17,7 @@ inline constexpr std::uint32_t kSafeId = 100;
 
 struct Rig {
   io::PointMassRig plant;
-  RigLoop loop;
+  ControlLoop loop;
   std::int64_t k = 0;  // next tick index
   LoopCommand cmd;
 
