@@ -259,115 +259,146 @@ json campbell_cl(const json& req) {
 
 }  // namespace
 
+namespace {
+
+// Each command: the request decoded once into typed options (after the
+// schema check), then a typed design that returns the controller file.
+
+ControllerFile pid_file(const RotorCase& rc) {
+  const auto check = check_loop(rc.plant.discrete, pid_realization(rc.pid));
+  ControllerFile c;
+  c.controller.name = "PID";
+  c.controller.kind = "pid";
+  c.controller.ts_s = rc.loop.ts_s;
+  c.controller.pid = rc.pid;
+  c.design = {{"loop", loop_json(rc.loop)}, {"plant_states", rc.plant.discrete.n_states()}};
+  c.controller.plant_hash = plant_hash(rc.plant.discrete);
+  c.checks = to_json(check);
+  return c;
+}
+
+/// design-lqg with a `plant`: any stable continuous plant and the LQG spec.
+struct GenericLqgRequest {
+  StateSpace plant;
+  LqgSpec spec;
+};
+
+GenericLqgRequest generic_lqg_request(const json& req) {
+  GenericLqgRequest g{state_space_from_json(req.at("plant"), "/plant"), {}};
+  LqgSpec& spec = g.spec;
+  if (req.contains("q_mod"))
+    for (size_t i = 0; i < req.at("q_mod").size(); ++i)
+      spec.q_mod.push_back(matrix_from_json(req.at("q_mod")[i], "/q_mod/" + std::to_string(i)));
+  if (req.contains("q_default")) spec.q_default = matrix_from_json(req.at("q_default"), "/q_default");
+  if (!req.contains("r")) throw ConfigError("/r", "required with a plant");
+  if (!req.contains("re")) throw ConfigError("/re", "required with a plant");
+  spec.r = matrix_from_json(req.at("r"), "/r");
+  spec.re = matrix_from_json(req.at("re"), "/re");
+  spec.qe_scale = req.value("qe_scale", spec.qe_scale);
+  spec.gn_scale = req.value("gn_scale", spec.gn_scale);
+  spec.reduced_order = req.value("reduced_order", 6);
+  spec.ts_s = req.value("ts_s", 1e-4);
+  if (req.value("reduction", std::string("singular-perturbation")) == "truncation")
+    spec.reduction = ReductionMethod::kTruncation;
+  return g;
+}
+
+ControllerFile generic_lqg_file(const GenericLqgRequest& g) {
+  const auto r = design_lqg(g.plant, g.spec);
+  ControllerFile c;
+  c.controller.name = "LQG";
+  c.controller.kind = "state-space";
+  c.controller.ts_s = g.spec.ts_s;
+  c.controller.state_space = r.controller_discrete;
+  c.design = {{"hsv_plant", vec(r.hsv_plant)}, {"hsv_controller", vec(r.hsv_controller)},
+              {"error_bound", r.error_bound}, {"hinf_error", r.hinf_error},
+              {"lqr_residual", r.lqr_residual}, {"kalman_residual", r.kalman_residual},
+              {"regulator_poles", cplx(r.regulator_poles)}, {"estimator_poles", cplx(r.estimator_poles)},
+              {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()},
+              {"controller_unstable_poles", r.controller_unstable_poles}};
+  const auto dplant = c2d_zoh(g.plant, g.spec.ts_s);
+  c.controller.plant_hash = plant_hash(dplant);
+  // The plant is stable on its own: the LQG closes a loop around it.
+  c.checks = to_json(check_loop(dplant, r.controller_discrete));
+  return c;
+}
+
+/// The request's `lqg` object (defaults: LQG1 of Table 2).
+rotor::RotorLqgOptions rotor_lqg_options(const json& req) {
+  rotor::RotorLqgOptions o;
+  if (!req.contains("lqg")) return o;
+  const auto& j = req.at("lqg");
+  if (j.contains("preset")) o.preset = rotor::lqg_preset_from_string(j.at("preset").get<std::string>(), "/lqg/preset");
+  o.q_first = j.value("q_first", o.q_first);
+  o.q_second = j.value("q_second", o.q_second);
+  o.q_rest = j.value("q_rest", o.q_rest);
+  o.r = j.value("r", o.r);
+  o.qe_scale = j.value("qe_scale", o.qe_scale);
+  o.re = j.value("re", o.re);
+  o.gn_scale = j.value("gn_scale", o.gn_scale);
+  o.plant_order = j.value("plant_order", o.plant_order);
+  o.reduced_order = j.value("reduced_order", o.reduced_order);
+  o.output_scale = j.value("output_scale", o.output_scale);
+  return o;
+}
+
+ControllerFile rotor_lqg_file(const RotorCase& rc, const rotor::RotorLqgOptions& o) {
+  const auto d = rotor::design_rotor_lqg(rc.plant, rc.pid, o, rc.loop);
+  ControllerFile c;
+  c.controller.name = std::string("PID+") + rotor::to_string(o.preset);
+  c.controller.kind = "pid+lqg";
+  c.controller.ts_s = rc.loop.ts_s;
+  c.controller.pid = rc.pid;
+  c.controller.state_space = d.lqg.controller_discrete;
+  c.design = {{"preset", rotor::to_string(o.preset)}, {"loop", loop_json(rc.loop)},
+              {"weights", {{"q_first", o.q_first}, {"q_second", o.q_second}, {"q_rest", o.q_rest}, {"r", o.r},
+                           {"qe_scale", o.qe_scale}, {"re", o.re}, {"gn_scale", o.gn_scale},
+                           {"output_scale", o.output_scale}}},
+              {"resonance_hz", d.resonance_hz}, {"design_plant_states", d.design_plant.n_states()},
+              {"full_order", d.lqg.controller_full.n_states()}, {"reduced_order", d.lqg.controller_reduced.n_states()},
+              {"hsv_plant", vec(d.lqg.hsv_plant)}, {"hsv_controller", vec(d.lqg.hsv_controller)},
+              {"error_bound", d.lqg.error_bound}, {"hinf_error", d.lqg.hinf_error},
+              {"lqr_residual", d.lqg.lqr_residual}, {"kalman_residual", d.lqg.kalman_residual},
+              {"controller_unstable_poles", d.lqg.controller_unstable_poles}, {"verdict", lqg_verdict(d.check)}};
+  c.controller.plant_hash = plant_hash(rc.plant.discrete);
+  c.checks = to_json(d.check);
+  return c;
+}
+
+// check: the controller file against a plant, the request's (discretised at
+// the controller's sample time) or the rotor's with the controller's PID.
+json check_json(const json& req) {
+  if (!req.contains("controller")) throw ConfigError("/controller", "required: the controller file to check");
+  const rotor::Controller c = controller_from_json(req.at("controller"), "/controller");
+  DiscreteStateSpace plant;
+  if (req.contains("plant")) {
+    plant = c2d_zoh(state_space_from_json(req.at("plant"), "/plant"), c.ts_s);
+  } else {
+    json r2 = req;
+    r2["loop"] = req.value("loop", json::object());
+    r2["loop"]["ts_s"] = c.ts_s;
+    r2["pid"] = pid_json(c.pid.empty() ? rotor::paper_rig_pid() : c.pid);
+    plant = rotor_case(r2).plant.discrete;
+  }
+  const auto check = check_loop(plant, rotor::controller_realization(c, plant.n_outputs()));
+  json out = to_json(check);
+  out["plant_hash"] = plant_hash(plant);
+  out["designed_for_this_plant"] = !c.plant_hash.empty() && c.plant_hash == plant_hash(plant);
+  return out;
+}
+
+}  // namespace
+
 json run_design_command(const std::string& cmd, const json& req) {
   validate_schema("design_request", req);
-  if (cmd == "design-pid") {
-    const RotorCase rc = rotor_case(req);
-    const auto check = check_loop(rc.plant.discrete, pid_realization(rc.pid));
-    ControllerFile c;
-    c.controller.name = "PID";
-    c.controller.kind = "pid";
-    c.controller.ts_s = rc.loop.ts_s;
-    c.controller.pid = rc.pid;
-    c.design = {{"loop", loop_json(rc.loop)}, {"plant_states", rc.plant.discrete.n_states()}};
-    c.controller.plant_hash = plant_hash(rc.plant.discrete);
-    c.checks = to_json(check);
-    return to_json(c);
-  }
+  if (cmd == "design-pid") return to_json(pid_file(rotor_case(req)));
   if (cmd == "campbell-cl") return campbell_cl(req);
   if (cmd == "design-lqg") {
-    if (req.contains("plant")) {
-      // Generic: any stable continuous plant.
-      const StateSpace plant = state_space_from_json(req.at("plant"), "/plant");
-      LqgSpec spec;
-      if (req.contains("q_mod"))
-        for (size_t i = 0; i < req.at("q_mod").size(); ++i)
-          spec.q_mod.push_back(matrix_from_json(req.at("q_mod")[i], "/q_mod/" + std::to_string(i)));
-      if (req.contains("q_default")) spec.q_default = matrix_from_json(req.at("q_default"), "/q_default");
-      if (!req.contains("r")) throw ConfigError("/r", "required with a plant");
-      if (!req.contains("re")) throw ConfigError("/re", "required with a plant");
-      spec.r = matrix_from_json(req.at("r"), "/r");
-      spec.re = matrix_from_json(req.at("re"), "/re");
-      spec.qe_scale = req.value("qe_scale", spec.qe_scale);
-      spec.gn_scale = req.value("gn_scale", spec.gn_scale);
-      spec.reduced_order = req.value("reduced_order", 6);
-      spec.ts_s = req.value("ts_s", 1e-4);
-      if (req.value("reduction", std::string("singular-perturbation")) == "truncation")
-        spec.reduction = ReductionMethod::kTruncation;
-      const auto r = design_lqg(plant, spec);
-      ControllerFile c;
-      c.controller.name = "LQG";
-      c.controller.kind = "state-space";
-      c.controller.ts_s = spec.ts_s;
-      c.controller.state_space = r.controller_discrete;
-      c.design = {{"hsv_plant", vec(r.hsv_plant)}, {"hsv_controller", vec(r.hsv_controller)},
-                  {"error_bound", r.error_bound}, {"hinf_error", r.hinf_error},
-                  {"lqr_residual", r.lqr_residual}, {"kalman_residual", r.kalman_residual},
-                  {"regulator_poles", cplx(r.regulator_poles)}, {"estimator_poles", cplx(r.estimator_poles)},
-                  {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()},
-                  {"controller_unstable_poles", r.controller_unstable_poles}};
-      const auto dplant = c2d_zoh(plant, spec.ts_s);
-      c.controller.plant_hash = plant_hash(dplant);
-      // The plant is stable on its own: the LQG closes a loop around it.
-      c.checks = to_json(check_loop(dplant, r.controller_discrete));
-      return to_json(c);
-    }
+    if (req.contains("plant")) return to_json(generic_lqg_file(generic_lqg_request(req)));
     const RotorCase rc = rotor_case(req);
-    rotor::RotorLqgOptions o;
-    if (req.contains("lqg")) {
-      const auto& j = req.at("lqg");
-      if (j.contains("preset")) o.preset = rotor::lqg_preset_from_string(j.at("preset").get<std::string>(), "/lqg/preset");
-      o.q_first = j.value("q_first", o.q_first);
-      o.q_second = j.value("q_second", o.q_second);
-      o.q_rest = j.value("q_rest", o.q_rest);
-      o.r = j.value("r", o.r);
-      o.qe_scale = j.value("qe_scale", o.qe_scale);
-      o.re = j.value("re", o.re);
-      o.gn_scale = j.value("gn_scale", o.gn_scale);
-      o.plant_order = j.value("plant_order", o.plant_order);
-      o.reduced_order = j.value("reduced_order", o.reduced_order);
-      o.output_scale = j.value("output_scale", o.output_scale);
-    }
-    const auto d = rotor::design_rotor_lqg(rc.plant, rc.pid, o, rc.loop);
-    ControllerFile c;
-    c.controller.name = std::string("PID+") + rotor::to_string(o.preset);
-    c.controller.kind = "pid+lqg";
-    c.controller.ts_s = rc.loop.ts_s;
-    c.controller.pid = rc.pid;
-    c.controller.state_space = d.lqg.controller_discrete;
-    c.design = {{"preset", rotor::to_string(o.preset)}, {"loop", loop_json(rc.loop)},
-                {"weights", {{"q_first", o.q_first}, {"q_second", o.q_second}, {"q_rest", o.q_rest}, {"r", o.r},
-                             {"qe_scale", o.qe_scale}, {"re", o.re}, {"gn_scale", o.gn_scale},
-                             {"output_scale", o.output_scale}}},
-                {"resonance_hz", d.resonance_hz}, {"design_plant_states", d.design_plant.n_states()},
-                {"full_order", d.lqg.controller_full.n_states()}, {"reduced_order", d.lqg.controller_reduced.n_states()},
-                {"hsv_plant", vec(d.lqg.hsv_plant)}, {"hsv_controller", vec(d.lqg.hsv_controller)},
-                {"error_bound", d.lqg.error_bound}, {"hinf_error", d.lqg.hinf_error},
-                {"lqr_residual", d.lqg.lqr_residual}, {"kalman_residual", d.lqg.kalman_residual},
-                {"controller_unstable_poles", d.lqg.controller_unstable_poles}, {"verdict", lqg_verdict(d.check)}};
-    c.controller.plant_hash = plant_hash(rc.plant.discrete);
-    c.checks = to_json(d.check);
-    return to_json(c);
+    return to_json(rotor_lqg_file(rc, rotor_lqg_options(req)));
   }
-  if (cmd == "check") {
-    if (!req.contains("controller")) throw ConfigError("/controller", "required: the controller file to check");
-    const rotor::Controller c = controller_from_json(req.at("controller"), "/controller");
-    DiscreteStateSpace plant;
-    if (req.contains("plant")) {
-      plant = c2d_zoh(state_space_from_json(req.at("plant"), "/plant"), c.ts_s);
-    } else {
-      json r2 = req;
-      r2["loop"] = req.value("loop", json::object());
-      r2["loop"]["ts_s"] = c.ts_s;
-      r2["pid"] = pid_json(c.pid.empty() ? rotor::paper_rig_pid() : c.pid);
-      plant = rotor_case(r2).plant.discrete;
-    }
-    const auto check = check_loop(plant, rotor::controller_realization(c, plant.n_outputs()));
-    json out = to_json(check);
-    out["plant_hash"] = plant_hash(plant);
-    out["designed_for_this_plant"] = !c.plant_hash.empty() && c.plant_hash == plant_hash(plant);
-    return out;
-  }
+  if (cmd == "check") return check_json(req);
   throw ConfigError("", "unknown command '" + cmd + "'");
 }
 

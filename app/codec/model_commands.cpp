@@ -1,6 +1,8 @@
 #include "app/codec/model_commands.hpp"
 
 #include <cmath>
+#include <optional>
+#include <utility>
 
 #include "rt/core/error.hpp"
 #include "numerics/model/analysis.hpp"
@@ -68,6 +70,141 @@ json model_summary(const FemModel& m) {
           {"amb_kx_n_m", m.amb_kx_n_m}, {"amb_ki_n_a", m.amb_ki_n_a}};
 }
 
+// Each command: the request decoded once into typed options (after the
+// schema check), then a typed run on the assembled model.
+
+struct ModesOptions {
+  Boundary boundary = Boundary::kFreeFree;
+  double speed_rpm = 0.0;
+  int count = 10;
+  bool shapes = false;
+};
+
+ModesOptions modes_options(const json& req) {
+  return {boundary_of(req, Boundary::kFreeFree), req.value("speed_rpm", 0.0), req.value("count", 10),
+          req.value("shapes", false)};
+}
+
+void modes_json(const FemModel& m, const ModesOptions& o, json& out) {
+  out["boundary"] = to_string(o.boundary);
+  out["speed_rpm"] = o.speed_rpm;
+  // Undamped planar frequencies are what an impulse test measures; the
+  // damped modes at speed carry whirl and damping.
+  const auto pm = planar_modes(m, o.boundary);
+  json und = json::array();
+  for (Eigen::Index j = 0; j < pm.omega_rad_s.size() && j < o.count; ++j)
+    und.push_back(pm.omega_rad_s(j) / (2 * kPi));
+  out["undamped_planar_hz"] = und;
+  out["bending_hz"] = bending_frequencies_hz(m, o.boundary, o.count);
+  out["modes"] = modes_to_json(m, damped_modes(m, o.boundary, rpm_to_rad_s(o.speed_rpm), 2 * o.count), o.shapes);
+}
+
+struct UnbalanceOptions {
+  Boundary boundary = Boundary::kSupported;
+  std::vector<Unbalance> unbalance;
+  std::vector<double> speeds_rpm;
+  std::optional<std::pair<double, double>> operating_range_rpm;  ///< none: 0 .. the top speed
+};
+
+UnbalanceOptions unbalance_options(const json& req, const FemModel& m) {
+  UnbalanceOptions o;
+  o.boundary = boundary_of(req, Boundary::kSupported);
+  if (!req.contains("unbalance")) throw ConfigError("/unbalance", "required for the unbalance command");
+  const auto& ju = req.at("unbalance");
+  for (size_t i = 0; i < ju.size(); ++i) {
+    const auto& u = ju[i];
+    const std::string f = "/unbalance/" + std::to_string(i);
+    o.unbalance.push_back({node_of(m, u.at("position_m").get<double>(), f + "/position_m"),
+                           u.at("mass_eccentricity_kg_m").get<double>(), u.value("phase_deg", 0.0) * kPi / 180.0});
+  }
+  o.speeds_rpm = request_speeds(req);
+  if (req.contains("operating_range_rpm")) {
+    const auto& r = req.at("operating_range_rpm");
+    o.operating_range_rpm = {r[0].get<double>(), r[1].get<double>()};
+    if (!(o.operating_range_rpm->second > o.operating_range_rpm->first))
+      throw ConfigError("/operating_range_rpm/1", "must be greater than the minimum");
+  }
+  return o;
+}
+
+void unbalance_json(const RotorDescription& rotor, const FemModel& m, const UnbalanceOptions& o, json& out) {
+  std::vector<int> nodes = m.monitor_nodes;
+  std::vector<std::string> names;
+  for (const auto& p : rotor.monitor_planes) names.push_back(p.name);
+  if (nodes.empty()) {
+    nodes = m.amb_sensor_nodes;
+    for (size_t k = 0; k < nodes.size(); ++k) names.push_back("sensor" + std::to_string(k + 1));
+  }
+  const auto& speeds = o.speeds_rpm;
+  const auto u = unbalance_response(m, o.boundary, speeds, o.unbalance, nodes);
+  out["boundary"] = to_string(o.boundary);
+  out["response"] = to_json(u, names);
+  const auto [op_min, op_max] = o.operating_range_rpm.value_or(std::pair<double, double>{0.0, speeds.back()});
+  json peaks = json::array();
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    std::vector<double> a;
+    for (const auto& row : u.response) a.push_back(row[k].major_m);
+    json pk = json::array();
+    for (const auto& p : find_peaks(speeds, a, op_min, op_max)) pk.push_back(to_json(p));
+    peaks.push_back({{"plane", names[k]}, {"peaks", pk}});
+  }
+  out["api684"] = {{"operating_range_rpm", {op_min, op_max}}, {"planes", peaks}};
+}
+
+struct UpdateOptions {
+  Boundary boundary = Boundary::kFreeFree;
+  std::vector<UpdateParameter> parameters;
+  std::vector<MeasuredFrequency> measured;
+};
+
+UpdateOptions update_options(const json& req) {
+  UpdateOptions o;
+  o.boundary = boundary_of(req, Boundary::kFreeFree);
+  if (req.contains("parameters")) {
+    for (const auto& p : req.at("parameters"))
+      o.parameters.push_back({p.at("path").get<std::string>(), p.value("lower", 0.0), p.value("upper", 0.0)});
+  } else if (req.contains("preset")) {
+    o.parameters = paper_update_parameters();
+  } else {
+    throw ConfigError("/parameters", "required (which parameters to fit)");
+  }
+  if (req.contains("measured")) {
+    for (const auto& x : req.at("measured"))
+      o.measured.push_back({x.at("mode").get<int>(), x.at("freq_hz").get<double>(), x.value("weight", 1.0)});
+  } else if (req.contains("preset")) {
+    o.measured = paper_impulse_test();
+  } else {
+    throw ConfigError("/measured", "required (the measured natural frequencies)");
+  }
+  return o;
+}
+
+PlaneModelOptions reduce_options(const json& req, const FemModel& m) {
+  PlaneModelOptions o;
+  o.boundary = boundary_of(req, Boundary::kAmbLevitated);
+  o.n_modes = req.value("n_modes", 10);
+  o.flexible_zeta = req.value("flexible_zeta", o.flexible_zeta);
+  o.rigid_zeta = req.value("rigid_zeta", o.rigid_zeta);
+  if (req.contains("force_positions_m")) {
+    const auto& fp = req.at("force_positions_m");
+    for (size_t i = 0; i < fp.size(); ++i)
+      o.force_nodes.push_back(node_of(m, fp[i].get<double>(), "/force_positions_m/" + std::to_string(i)));
+  }
+  return o;
+}
+
+void reduce_json(const FemModel& m, const PlaneModelOptions& o, json& out) {
+  const auto pm = plane_modal_model(m, o);
+  json lam = json::array();
+  for (Eigen::Index j = 0; j < pm.lambda.size(); ++j) {
+    const double l = pm.lambda(j);
+    lam.push_back({{"lambda", l}, {"freq_hz", std::sqrt(std::abs(l)) / (2 * kPi)}, {"unstable", l < 0}});
+  }
+  out["boundary"] = to_string(o.boundary);
+  out["modes"] = lam;
+  out["state_space"] = to_json(pm.ss);
+}
+
 }  // namespace
 
 json run_model_command(const std::string& cmd, const json& req) {
@@ -78,115 +215,24 @@ json run_model_command(const std::string& cmd, const json& req) {
   json out;
   out["model"] = model_summary(m);
   if (cmd == "modes") {
-    const Boundary b = boundary_of(req, Boundary::kFreeFree);
-    const double rpm = req.value("speed_rpm", 0.0);
-    const int count = req.value("count", 10);
-    out["boundary"] = to_string(b);
-    out["speed_rpm"] = rpm;
-    // Undamped planar frequencies are what an impulse test measures; the
-    // damped modes at speed carry whirl and damping.
-    const auto pm = planar_modes(m, b);
-    json und = json::array();
-    for (Eigen::Index j = 0; j < pm.omega_rad_s.size() && j < count; ++j)
-      und.push_back(pm.omega_rad_s(j) / (2 * kPi));
-    out["undamped_planar_hz"] = und;
-    out["bending_hz"] = bending_frequencies_hz(m, b, count);
-    out["modes"] = modes_to_json(m, damped_modes(m, b, rpm_to_rad_s(rpm), 2 * count), req.value("shapes", false));
-    return out;
-  }
-  if (cmd == "campbell") {
+    modes_json(m, modes_options(req), out);
+  } else if (cmd == "campbell") {
     const Boundary b = boundary_of(req, Boundary::kSupported);
     const auto c = campbell(m, b, request_speeds(req), req.value("branches", 8), req.value("basis_modes", 24));
     out["boundary"] = to_string(b);
     out["campbell"] = to_json(c);
-    return out;
-  }
-  if (cmd == "unbalance") {
-    const Boundary b = boundary_of(req, Boundary::kSupported);
-    if (!req.contains("unbalance")) throw ConfigError("/unbalance", "required for the unbalance command");
-    std::vector<Unbalance> unb;
-    const auto& ju = req.at("unbalance");
-    for (size_t i = 0; i < ju.size(); ++i) {
-      const auto& u = ju[i];
-      const std::string f = "/unbalance/" + std::to_string(i);
-      unb.push_back({node_of(m, u.at("position_m").get<double>(), f + "/position_m"),
-                     u.at("mass_eccentricity_kg_m").get<double>(), u.value("phase_deg", 0.0) * kPi / 180.0});
-    }
-    std::vector<int> nodes = m.monitor_nodes;
-    std::vector<std::string> names;
-    for (const auto& p : rotor.monitor_planes) names.push_back(p.name);
-    if (nodes.empty()) {
-      nodes = m.amb_sensor_nodes;
-      for (size_t k = 0; k < nodes.size(); ++k) names.push_back("sensor" + std::to_string(k + 1));
-    }
-    const auto speeds = request_speeds(req);
-    const auto u = unbalance_response(m, b, speeds, unb, nodes);
-    out["boundary"] = to_string(b);
-    out["response"] = to_json(u, names);
-    double op_min = 0, op_max = speeds.back();
-    if (req.contains("operating_range_rpm")) {
-      op_min = req.at("operating_range_rpm")[0].get<double>();
-      op_max = req.at("operating_range_rpm")[1].get<double>();
-      if (!(op_max > op_min)) throw ConfigError("/operating_range_rpm/1", "must be greater than the minimum");
-    }
-    json peaks = json::array();
-    for (size_t k = 0; k < nodes.size(); ++k) {
-      std::vector<double> a;
-      for (const auto& row : u.response) a.push_back(row[k].major_m);
-      json pk = json::array();
-      for (const auto& p : find_peaks(speeds, a, op_min, op_max)) pk.push_back(to_json(p));
-      peaks.push_back({{"plane", names[k]}, {"peaks", pk}});
-    }
-    out["api684"] = {{"operating_range_rpm", {op_min, op_max}}, {"planes", peaks}};
-    return out;
-  }
-  if (cmd == "update") {
-    const Boundary b = boundary_of(req, Boundary::kFreeFree);
-    std::vector<UpdateParameter> params;
-    std::vector<MeasuredFrequency> meas;
-    if (req.contains("parameters")) {
-      for (const auto& p : req.at("parameters"))
-        params.push_back({p.at("path").get<std::string>(), p.value("lower", 0.0), p.value("upper", 0.0)});
-    } else if (req.contains("preset")) {
-      params = paper_update_parameters();
-    } else {
-      throw ConfigError("/parameters", "required (which parameters to fit)");
-    }
-    if (req.contains("measured")) {
-      for (const auto& x : req.at("measured"))
-        meas.push_back({x.at("mode").get<int>(), x.at("freq_hz").get<double>(), x.value("weight", 1.0)});
-    } else if (req.contains("preset")) {
-      meas = paper_impulse_test();
-    } else {
-      throw ConfigError("/measured", "required (the measured natural frequencies)");
-    }
-    out["boundary"] = to_string(b);
-    out["update"] = to_json(update_model(rotor, params, meas, b));
-    return out;
-  }
-  if (cmd == "reduce") {
-    PlaneModelOptions o;
-    o.boundary = boundary_of(req, Boundary::kAmbLevitated);
-    o.n_modes = req.value("n_modes", 10);
-    o.flexible_zeta = req.value("flexible_zeta", o.flexible_zeta);
-    o.rigid_zeta = req.value("rigid_zeta", o.rigid_zeta);
-    if (req.contains("force_positions_m")) {
-      const auto& fp = req.at("force_positions_m");
-      for (size_t i = 0; i < fp.size(); ++i)
-        o.force_nodes.push_back(node_of(m, fp[i].get<double>(), "/force_positions_m/" + std::to_string(i)));
-    }
-    const auto pm = plane_modal_model(m, o);
-    json lam = json::array();
-    for (Eigen::Index j = 0; j < pm.lambda.size(); ++j) {
-      const double l = pm.lambda(j);
-      lam.push_back({{"lambda", l}, {"freq_hz", std::sqrt(std::abs(l)) / (2 * kPi)}, {"unstable", l < 0}});
-    }
+  } else if (cmd == "unbalance") {
+    unbalance_json(rotor, m, unbalance_options(req, m), out);
+  } else if (cmd == "update") {
+    const UpdateOptions o = update_options(req);
     out["boundary"] = to_string(o.boundary);
-    out["modes"] = lam;
-    out["state_space"] = to_json(pm.ss);
-    return out;
+    out["update"] = to_json(update_model(rotor, o.parameters, o.measured, o.boundary));
+  } else if (cmd == "reduce") {
+    reduce_json(m, reduce_options(req, m), out);
+  } else {
+    throw ConfigError("", "unknown command '" + cmd + "'");
   }
-  throw ConfigError("", "unknown command '" + cmd + "'");
+  return out;
 }
 
 }  // namespace amb::codec
