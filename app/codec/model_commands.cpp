@@ -53,15 +53,7 @@ Boundary boundary_of(const json& req, Boundary def) {
   return req.contains("boundary") ? boundary_from_string(req.at("boundary").get<std::string>(), "/boundary") : def;
 }
 
-int node_of(const FemModel& m, double z, const std::string& field) {
-  // Features must sit on nodes; for an arbitrary position pick the nearest.
-  int best = 0;
-  for (int k = 1; k < m.n_nodes(); ++k)
-    if (std::abs(m.node_z_m[static_cast<size_t>(k)] - z) < std::abs(m.node_z_m[static_cast<size_t>(best)] - z)) best = k;
-  const double L = m.node_z_m.back();
-  if (z < -1e-12 || z > L + 1e-12) throw ConfigError(field, "position is outside the shaft [0, " + std::to_string(L) + "] m");
-  return best;
-}
+int node_of(const FemModel& m, double z, const std::string& field) { return nearest_node(m.node_z_m, z, field); }
 
 json model_summary(const FemModel& m) {
   return {{"nodes", m.n_nodes()}, {"dof", m.n_dof()}, {"total_mass_kg", m.total_mass_kg},

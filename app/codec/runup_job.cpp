@@ -16,6 +16,36 @@ namespace amb::codec {
 
 using nlohmann::json;
 
+namespace {
+
+// The rig's unbalance: the request's list (each at the nearest mesh node), or
+// unbalance_kg_m (default 1e-5) at the first disk. Mesh only, no assembly.
+std::vector<model::Unbalance> request_unbalance(const json& req, const model::RotorDescription& rotor) {
+  std::vector<model::Unbalance> out;
+  if (req.contains("unbalance")) {
+    for (const char* f : {"/unbalance_kg_m", "/unbalance_phase_deg"})
+      if (req.contains(f + 1)) throw ConfigError(f, "give the unbalance either as unbalance_kg_m at the disk or as the unbalance list, not both");
+    const auto z = model::mesh_node_positions(rotor);
+    const auto& list = req.at("unbalance");
+    for (size_t i = 0; i < list.size(); ++i) {
+      const auto& u = list[i];
+      const std::string f = "/unbalance/" + std::to_string(i);
+      out.push_back({model::nearest_node(z, u.at("position_m").get<double>(), f + "/position_m"),
+                     u.at("mass_eccentricity_kg_m").get<double>(), u.value("phase_deg", 0.0) * kPi / 180});
+    }
+    return out;
+  }
+  const double me = req.value("unbalance_kg_m", 1e-5);
+  if (me > 0) {
+    const auto disks = model::disk_nodes(rotor);
+    if (disks.empty()) throw ConfigError("/unbalance_kg_m", "the rotor has no disk to put it on");
+    out.push_back({disks.front(), me, req.value("unbalance_phase_deg", 0.0) * kPi / 180});
+  }
+  return out;
+}
+
+}  // namespace
+
 RunupJob runup_job_from_json(const json& req, std::optional<campaign::SimRig> rig) {
   validate_schema("runup_request", req);
   RunupJob job;
@@ -25,19 +55,15 @@ RunupJob runup_job_from_json(const json& req, std::optional<campaign::SimRig> ri
   if (job.live) {
     if (req.contains("controller"))
       throw ConfigError("/controller", "a live campaign uses the rig's active controller: activate it first");
-    if (req.contains("unbalance_kg_m")) throw ConfigError("/unbalance_kg_m", "the live rig has its own unbalance");
+    for (const char* f : {"/unbalance_kg_m", "/unbalance"})
+      if (req.contains(f + 1)) throw ConfigError(f, "the live rig has its own unbalance");
     return job;
   }
-  job.unbalance_kg_m = req.value("unbalance_kg_m", job.unbalance_kg_m);
-  job.unbalance_phase_deg = req.value("unbalance_phase_deg", 0.0);
   const auto rotor = campaign_rotor(req);
   job.rig = rig ? std::move(*rig) : simulated_rig(rotor, req.value("rig", json::object()), request_controller(req));
-  if (job.unbalance_kg_m > 0) {
-    // The disk's mesh node from the mesh alone: no FEM assembly to place a mass.
-    const auto disks = model::disk_nodes(rotor);
-    if (disks.empty()) throw ConfigError("/unbalance_kg_m", "the rotor has no disk to put it on");
-    job.rig->backend.plant.unbalance.push_back({disks.front(), job.unbalance_kg_m, job.unbalance_phase_deg * kPi / 180});
-  }
+  job.rig->backend.plant.unbalance = request_unbalance(req, rotor);
+  job.unbalance = job.rig->backend.plant.unbalance;
+  job.rotor = rotor;
   return job;
 }
 
@@ -61,7 +87,18 @@ json run_runup_job(const RunupJob& job, const RunContext& ctx, const std::vector
   if (baseline_rpm) r.table3 = campaign::table3(r.rows, c, nullptr, baseline_rpm);
   json out = runup_result_json(r);
   if (baseline_rpm && !job.live) out["table3"]["at_baseline_resonances_rpm"] = *baseline_rpm;
-  if (!job.live) out["unbalance_kg_m"] = job.unbalance_kg_m;
+  if (!job.live) {
+    double total = 0;
+    json list = json::array();
+    const auto z = model::mesh_node_positions(job.rotor);
+    for (const auto& u : job.unbalance) {
+      total += u.mass_eccentricity_kg_m;
+      list.push_back({{"position_m", z[static_cast<size_t>(u.node)]}, {"mass_eccentricity_kg_m", u.mass_eccentricity_kg_m},
+                      {"phase_deg", u.phase_rad * 180 / kPi}});
+    }
+    out["unbalance_kg_m"] = total;
+    out["unbalance"] = list;
+  }
   out["accel_rpm_s"] = c.accel_rpm_s;
   out["max_rpm"] = c.max_rpm;
   out["low_speed_rpm"] = c.low_speed_rpm;

@@ -19,8 +19,8 @@ namespace amb::codec {
 struct RunupJob {
   campaign::RunupPlan plan;
   bool live = false;                     ///< on the daemon's rig (RunContext::rig), as it is
-  double unbalance_kg_m = 1e-5;          ///< at the first disk (simulated only)
-  double unbalance_phase_deg = 0.0;
+  model::RotorDescription rotor;          ///< the simulated rig's rotor (simulated only)
+  std::vector<model::Unbalance> unbalance;  ///< placed on the simulated rig (nodes of rotor's mesh)
   std::vector<double> table3_at_rpm;     ///< Table 3 read at these speeds; empty: at this run's own resonances
   std::optional<campaign::SimRig> rig;   ///< the private simulated rig, unbalance placed; none when live
 };

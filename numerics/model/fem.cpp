@@ -365,6 +365,21 @@ std::vector<int> disk_nodes(const RotorDescription& r) {
   return nodes;
 }
 
+std::vector<double> mesh_node_positions(const RotorDescription& r) {
+  validate(r);
+  return mesh_nodes(r);
+}
+
+int nearest_node(const std::vector<double>& node_z_m, double z, const std::string& field) {
+  const double L = node_z_m.empty() ? 0.0 : node_z_m.back();
+  if (node_z_m.empty() || z < -1e-12 || z > L + 1e-12)
+    throw ConfigError(field, "position is outside the shaft [0, " + std::to_string(L) + "] m");
+  size_t best = 0;
+  for (size_t k = 1; k < node_z_m.size(); ++k)
+    if (std::abs(node_z_m[k] - z) < std::abs(node_z_m[best] - z)) best = k;
+  return static_cast<int>(best);
+}
+
 FemModel assemble(const RotorDescription& r) {
   validate(r);
   FemModel m;

@@ -114,6 +114,15 @@ struct FemModel {
 /// throws ConfigError as assemble() does.
 std::vector<int> disk_nodes(const RotorDescription& r);
 
+/// The mesh's node positions (z, m, ascending), from the mesh alone; validates
+/// the description first.
+std::vector<double> mesh_node_positions(const RotorDescription& r);
+
+/// The node nearest z among `node_z_m` (features sit on nodes; an arbitrary
+/// position takes the nearest). Throws ConfigError(field) when z is outside
+/// the shaft.
+int nearest_node(const std::vector<double>& node_z_m, double z, const std::string& field);
+
 /// Mesh and assemble. Validates the description first (ConfigError).
 FemModel assemble(const RotorDescription& rotor);
 
