@@ -60,7 +60,8 @@ step_test_request, paper_request):
               --method stepped-sine|multisine, --threads N, --rig-kx-scale X --rig-ki-scale X
               --rig-delay-s T --noise-rms-m N)
   validate    fit kx, ki and delay to a measured FRF (--measured FILE: an frf result)
-  runup       unbalance run-up to --max-rpm at --accel-rpm-s with --unbalance-kgm, Table 3
+  runup       unbalance run-up to --max-rpm at --accel-rpm-s with --unbalance-kgm at the disk, or
+              --unbalance POS_M:ME_KGM[:PHASE_DEG] repeatable anywhere on the shaft; Table 3
               (--controller FILE, default the paper PID)
   step-test   20 N step at the plant input (--force-n F, --controller FILE)
   paper       the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3

@@ -36,6 +36,20 @@ if(NOT planes EQUAL 3)
   message(FATAL_ERROR "Table 3 has ${planes} planes")
 endif()
 
+# The unbalance anywhere on the shaft: the AMB rotors' residual unbalance beside the disk's.
+amb_run(out err rc runup --preset paper-rig --max-rpm 2000 --accel-rpm-s 4000 --unbalance 0.3:2e-6
+        --unbalance 0.11:1e-5 --unbalance 0.49:1e-5:180 --out ${WORK}/runup_list.json)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "runup with an unbalance list failed (${rc}): ${err}")
+endif()
+file(READ ${WORK}/runup_list.json rl)
+string(JSON nu LENGTH "${rl}" unbalance)
+string(JSON z1 GET "${rl}" unbalance 1 position_m)
+string(JSON ph2 GET "${rl}" unbalance 2 phase_deg)
+if(NOT nu EQUAL 3 OR NOT z1 MATCHES "^0\\.11(0*)$" OR NOT ph2 MATCHES "^180(\\.0*)?$")
+  message(FATAL_ERROR "runup unbalance list: ${nu} entries, AMB 1 at ${z1} m, AMB 2 phase ${ph2} deg")
+endif()
+
 amb_run(out err rc paper --frequencies 0.9:721:12 --csv ${WORK}/table3.csv --out ${WORK}/paper.json)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "paper failed (${rc}): ${err}")
@@ -57,6 +71,8 @@ endfunction()
 # request enters (the kind's prepare, as in ambd) names its stop_hz. Before issue 13 the CLI skipped the
 # cross-field check and the campaign's own check named /frequencies_hz/1, a field the request did not have.
 expect_refused("/frequencies/stop_hz" frf --frequencies 100:5000:2)
+expect_refused("/unbalance/0/position_m" runup --preset paper-rig --unbalance 0.7:1e-5)
+expect_refused("/unbalance_kg_m" runup --preset paper-rig --unbalance 0.3:1e-5 --unbalance-kgm 1e-5)
 file(WRITE ${WORK}/short.json "{\"preset\": \"paper-rig\", \"frequencies_hz\": [10], \"record_samples\": 1000}")
 expect_refused("/record_samples" frf --request ${WORK}/short.json)
 expect_refused("/max_rpm" runup --preset paper-rig --max-rpm 12000)
