@@ -25,6 +25,16 @@ a penalty that is the sum of each criterion's violation (0 when all are met; `pe
 
 --start '{"kp": ...}' starts phase 2 from the given parameters instead (with --samples 0: phase 2 only).
 
+--residual-unbalance: the run-ups carry, besides 3e-6 kg m at the disk, the AMB rotors' residual unbalance
+(rho x the disk's at each AMB actuator, AMB 2 at phase2_deg to AMB 1): rho (0.2-8) and phase2_deg are then
+free parameters too. --truth adds the daemon's simulated truth (kx +12 %, ki -7 %, 1.5-sample delay) to
+stage 1: the PID must stay stable there in zone C or better. --lqg adds stage 4: LQG1 and LQG2 designed
+with Table 2's weights (`amb design-lqg --lqg`), stable and zone C or better, their run-ups read at the
+PID's resonances (table3_at_rpm): LQG1 below 10 % of PID at the 1st resonance at every plane and growing
+at the AMB planes at the 2nd; LQG2 below 20 % at the 1st and 50 % at the AMB planes at the 2nd; the
+900 rpm response raised at two planes or more by each. Each candidate also records the damping ratio of
+the closed-loop critical speeds (the Campbell branch's zeta there).
+
 Usage: build/cli/amb must exist.
   python3 examples/paper_rig_search.py --samples 400 --seed 19 --refine 120 --out /tmp/search.json
 Each candidate is written with all its numbers and the first criterion it misses; the best ones
@@ -51,6 +61,9 @@ RANGES = {  # log-uniform unless noted
     "kd2_ratio": (0.7, 1.4),
 }
 MAX_OFFSET_M = 0.040
+OPTIONS = {"residual": False, "truth": False, "lqg": False}
+DISK_ME_KG_M = 3e-6  # with --residual-unbalance; the response is linear in it, the criteria are ratios
+TRUTH = {"kx_scale": 1.12, "ki_scale": 0.93, "delay_samples": 1.5}
 
 
 def amb(args, request):
@@ -74,7 +87,52 @@ def draw(rng):
     c = {k: log_uniform(rng, *v) for k, v in RANGES.items()}
     c["offset1_m"] = rng.uniform(-MAX_OFFSET_M, MAX_OFFSET_M)
     c["offset2_m"] = rng.uniform(-MAX_OFFSET_M, MAX_OFFSET_M)
+    if OPTIONS["residual"]:
+        c["rho"] = log_uniform(rng, 0.2, 8.0)
+        c["phase2_deg"] = rng.choice([0.0, 180.0])
     return c
+
+
+def runup_unbalance(rotor, c):
+    """The run-up's unbalance list (--residual-unbalance), or None for the default (1e-5 at the disk)."""
+    if "rho" not in c:
+        return None
+    a1, a2 = rotor["ambs"]
+    me = DISK_ME_KG_M
+    return [{"position_m": rotor["disks"][0]["position_m"], "mass_eccentricity_kg_m": me},
+            {"position_m": a1["actuator_position_m"], "mass_eccentricity_kg_m": me * c["rho"]},
+            {"position_m": a2["actuator_position_m"], "mass_eccentricity_kg_m": me * c["rho"],
+             "phase_deg": c["phase2_deg"]}]
+
+
+def runup_request(req, controller, c, at_rpm=None):
+    r = {"rotor": req["rotor"], "controller": controller}
+    unb = runup_unbalance(req["rotor"], c)
+    if unb:
+        r["unbalance"] = unb
+    if at_rpm:
+        r["table3_at_rpm"] = at_rpm
+    return r
+
+
+def truth_checks(req):
+    """design-pid's checks of the PID on the daemon's simulated truth."""
+    truth = json.loads(json.dumps(req))
+    for a in truth["rotor"]["ambs"]:
+        a.pop("magnet", None)
+        a["kx_n_m"] = 48980.0 * TRUTH["kx_scale"]  # docs/PAPER_RIG.md: kx = 48.98 kN/m, ki = 19.59 N/A
+        a["ki_n_a"] = 19.59 * TRUTH["ki_scale"]
+    truth["loop"] = {"computation_delay_samples": TRUTH["delay_samples"]}
+    return amb(["design-pid"], truth)["checks"]
+
+
+def critical_zetas(camp, criticals):
+    out = []
+    for cs in criticals:
+        b = camp["branches"][cs["branch"]]
+        i = min(range(len(camp["speeds_rpm"])), key=lambda k: abs(camp["speeds_rpm"][k] - cs["speed_rpm"]))
+        out.append(b["zeta"][i])
+    return out
 
 
 def request_for(base_rotor, c):
@@ -106,9 +164,18 @@ def evaluate(base_rotor, c):
         return out, "PID unstable", 0
     if chk["iso14839_zone"] not in ("A", "B"):
         return out, f"PID zone {chk['iso14839_zone']}", 1
+    if OPTIONS["truth"]:
+        t = truth_checks(req)
+        out["truth_stable"], out["truth_zone"] = t["stable"], t["iso14839_zone"]
+        out["truth_sensitivity"] = max(x["peak"] for x in t["sensitivity"]) if t["stable"] else None
+        if not t["stable"]:
+            return out, "PID unstable on the simulated truth", 1
+        if t["iso14839_zone"] == "D":  # judged last, so that the search sees the other criteria too
+            out["truth_miss"] = "PID in zone D on the simulated truth"
     camp = amb(["campbell-cl"], req)["campbell"]
     fwd = forward_criticals(camp)
     out["forward_criticals"] = [(s["speed_rpm"], s.get("plane_amplitude")) for s in fwd]
+    out["critical_zeta"] = critical_zetas(camp, fwd)
     if len(fwd) != 3:
         return out, f"{len(fwd)} forward criticals below 10,000 rpm", 2
     first, second, third = fwd
@@ -119,7 +186,7 @@ def evaluate(base_rotor, c):
         return out, "1st critical is not the 1st bending (disk moves less than an AMB plane)", 4
     if abs(third["speed_rpm"] / second["speed_rpm"] - 1.0) > 0.10:
         return out, f"bearing pair {second['speed_rpm']:.0f} / {third['speed_rpm']:.0f} rpm more than 10 % apart", 5
-    run = amb(["runup"], {"rotor": req["rotor"], "controller": pid})
+    run = amb(["runup"], runup_request(req, pid, c))
     rows = {r["plane"]: r for r in run["table3"]["rows"]}
     out["resonances_rpm"] = run["resonances_rpm"]
     total = [sum(v) for v in zip(*(run["planes"][k]["amp_um"] for k in ("amb1", "disk", "amb2")))]
@@ -136,7 +203,47 @@ def evaluate(base_rotor, c):
         return out, "disk does not move most at the 1st run-up peak", 7
     if not (rows["disk"]["second_um"] < rows["amb1"]["second_um"] and rows["disk"]["second_um"] < rows["amb2"]["second_um"]):
         return out, "disk does not move least at the 2nd run-up peak", 8
-    return out, None, 9
+    if OPTIONS["lqg"]:
+        miss = lqg_stage(req, c, run, out)
+        if miss:
+            return out, miss, 9
+        return out, out.get("truth_miss"), 10
+    return out, out.get("truth_miss"), 9
+
+
+LQG_CRITERIA = {"LQG1": (0.10, "grow"), "LQG2": (0.20, 0.50)}  # 1st-resonance bound; AMB planes at the 2nd
+
+
+def lqg_stage(req, c, pid_run, out):
+    """Stage 4 (--lqg): LQG1 and LQG2 with Table 2's weights; the first criterion missed, or None."""
+    R = {r["plane"]: r for r in pid_run["table3"]["rows"]}
+    misses = []
+    for name, (first_max, second) in LQG_CRITERIA.items():
+        lq = amb(["design-lqg", "--lqg", name], req)
+        ck = lq["checks"]
+        out[name] = {"stable": ck["stable"], "zone": ck["iso14839_zone"], "max_pole_modulus": ck["max_pole_modulus"]}
+        if not ck["stable"] or ck["iso14839_zone"] == "D":
+            misses.append(f"{name} {'unstable' if not ck['stable'] else 'zone D'}")
+            continue
+        try:
+            run = amb(["runup"], runup_request(req, lq, c, pid_run["resonances_rpm"][:2]))
+        except RuntimeError as e:  # e.g. a touchdown fault
+            misses.append(f"{name} run-up: {e}")
+            continue
+        L = {r["plane"]: r for r in run["table3"]["rows"]}
+        ratios = {p: [(L[p][k] or 0.0) / R[p][k] if R[p][k] else None for k in ("low_um", "first_um", "second_um")]
+                  for p in R}
+        out[name]["ratios_low_first_second"] = ratios
+        if any(r[1] is None or r[1] >= first_max for r in ratios.values()):
+            misses.append(f"{name} 1st resonance not below {first_max:.0%} of PID at every plane")
+        amb_second = [ratios[p][2] for p in ("amb1", "amb2")]
+        if second == "grow" and not all(x is not None and x > 1.0 for x in amb_second):
+            misses.append(f"{name} 2nd resonance does not grow at the AMB planes")
+        if second != "grow" and not all(x is not None and x < second for x in amb_second):
+            misses.append(f"{name} 2nd resonance not below {second:.0%} of PID at the AMB planes")
+        if sum(1 for r in ratios.values() if r[0] > 1.0) < 2:
+            misses.append(f"{name} 900 rpm response raised at fewer than two planes")
+    return "; ".join(misses) or None
 
 
 def penalty(out, stage):
@@ -148,6 +255,9 @@ def penalty(out, stage):
         return 100.0 + 1e3 * (out["max_pole_modulus"] - 1.0)
     peak = max(s[0] for s in out["sensitivity"])
     p += 10.0 * max(0.0, peak - 3.99)
+    if out.get("truth_stable") is False:
+        return p + 100.0
+    p += 5.0 * max(0.0, (out.get("truth_sensitivity") or 0.0) - 4.95)
     fc = out.get("forward_criticals")
     if fc is None:
         return p + 50.0
@@ -170,6 +280,29 @@ def penalty(out, stage):
     d1, d2 = rows["disk"]["first_um"], rows["disk"]["second_um"]
     p += max(0.0, max(rows["amb1"]["first_um"], rows["amb2"]["first_um"]) / d1 - 0.98)
     p += max(0.0, d2 / min(rows["amb1"]["second_um"], rows["amb2"]["second_um"]) - 0.98)
+    return p + lqg_penalty(out)
+
+
+def lqg_penalty(out):
+    """Stage 4's violations, in log ratios (0 without --lqg or when all are met)."""
+    p = 0.0
+    for name, (first_max, second) in LQG_CRITERIA.items():
+        if name not in out:
+            continue
+        d = out[name]
+        if not d["stable"] or d["zone"] == "D":
+            p += 5.0 + 1e3 * max(0.0, d["max_pole_modulus"] - 1.0)
+            continue
+        ratios = d.get("ratios_low_first_second")
+        if ratios is None:
+            p += 5.0
+            continue
+        for plane, (low, first, sec) in ratios.items():
+            p += max(0.0, math.log(max(first or 1e-9, 1e-9) / (0.95 * first_max)))
+            if plane != "disk":
+                bound = 1.05 / max(sec or 1e-9, 1e-9) if second == "grow" else max(sec or 1e-9, 1e-9) / (0.95 * second)
+                p += max(0.0, math.log(bound))
+        p += 0.3 * max(0, 2 - sum(1 for r in ratios.values() if r[0] > 1.0))
     return p
 
 
@@ -181,6 +314,10 @@ def perturb(rng, c):
     n["kd2_ratio"] = min(max(n["kd2_ratio"], 0.5), 2.0)
     for k in ("offset1_m", "offset2_m"):
         n[k] = min(max(c[k] + rng.gauss(0.0, 0.003), -MAX_OFFSET_M), MAX_OFFSET_M)
+    n["cutoff_hz"] = min(n["cutoff_hz"], 3100.0)  # Tustin needs it below 1 / (pi Ts) = 3183 Hz
+    if "rho" in c:
+        n["rho"] = min(max(c["rho"] * math.exp(rng.gauss(0.0, 0.15)), 0.05), 20.0)
+        n["phase2_deg"] = c["phase2_deg"] + rng.gauss(0.0, 15.0)
     return n
 
 
@@ -201,7 +338,11 @@ def main():
     ap.add_argument("--out", default="paper_rig_search.json")
     ap.add_argument("--refine", type=int, default=0)
     ap.add_argument("--start", help="JSON params to start the refinement from instead of the best sample")
+    ap.add_argument("--residual-unbalance", action="store_true", help="the AMB rotors' residual unbalance too")
+    ap.add_argument("--truth", action="store_true", help="stage 1 on the daemon's simulated truth too")
+    ap.add_argument("--lqg", action="store_true", help="stage 4: LQG1 / LQG2 with Table 2's weights")
     args = ap.parse_args()
+    OPTIONS.update(residual=args.residual_unbalance, truth=args.truth, lqg=args.lqg)
     base_rotor = json.loads(subprocess.run([AMB, "preset", "--preset", "paper-rig"], capture_output=True,
                                            text=True, check=True).stdout)
     rng = random.Random(args.seed)
