@@ -50,7 +50,7 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-AMB = os.path.join(ROOT, "build", "cli", "amb")
+AMB = os.environ.get("AMB", os.path.join(ROOT, "build", "cli", "amb"))  # AMB=... to use another build
 
 RANGES = {  # log-uniform unless noted
     "kp": (4.0e3, 2.0e4),          # A/m

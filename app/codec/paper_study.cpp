@@ -111,7 +111,9 @@ json run_paper(const json& req, const RunContext& ctx) {
   };
   json out;
   out["model"] = {{"rotor", to_json(rotor)}, {"bending_hz", bending_hz(rotor, 4)}};
-  const json pid = run_design_command("design-pid", {{"rotor", to_json(rotor)}});
+  json pid_req = {{"rotor", to_json(rotor)}};
+  if (req.contains("pid")) pid_req["pid"] = req.at("pid");
+  const json pid = run_design_command("design-pid", pid_req);
   out["pid"] = {{"checks", pid.at("checks")}};
   ctx.check_abort();
 
@@ -144,12 +146,14 @@ json run_paper(const json& req, const RunContext& ctx) {
     json dreq = {{"rotor", val.at("rotor")},
                  {"loop", {{"computation_delay_samples", val.at("loop").at("computation_delay_samples")}}},
                  {"lqg", lqg}};
+    if (req.contains("pid")) dreq["pid"] = req.at("pid");  // the plant the LQG adds to is stabilised by this PID
     controllers[preset] = run_design_command("design-lqg", dreq);
   }
   finish_stage(5);
   out["designs"] = json::object();
   for (const char* k : {"LQG1", "LQG2"})
-    out["designs"][k] = {{"checks", controllers[k].at("checks")}, {"lqg", controllers[k].at("design").value("weights", json())}};
+    out["designs"][k] = {{"checks", controllers[k].at("checks")}, {"lqg", controllers[k].at("design").value("weights", json())},
+                         {"verdict", controllers[k].at("design").value("verdict", json())}};
   // 4. Step tests and 5. run-ups on the rig, per controller.
   out["step_tests"] = json::object();
   out["runups"] = json::object();

@@ -2,6 +2,7 @@
 #include "numerics/design/pid.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "rt/core/error.hpp"
 #include "numerics/design/interconnect.hpp"
@@ -33,9 +34,14 @@ void validate(const PidAxis& p, const std::string& pre) {
   if (p.ts_s <= 0) throw ConfigError(field(pre, "/ts_s"), "must be > 0");
   if (p.output_limit <= 0) throw ConfigError(field(pre, "/output_limit"), "must be > 0");
   if (p.derivative_cutoff_hz <= 0) throw ConfigError(field(pre, "/derivative_cutoff_hz"), "must be > 0");
-  if (p.derivative == DerivativeDiscretization::kTustin &&
-      p.derivative_cutoff_hz >= 0.5 / p.ts_s) {
-    throw ConfigError(field(pre, "/derivative_cutoff_hz"), "must be below the Nyquist frequency");
+  // The RT PID's limits (rt/control/pid.hpp), so that a design the rig would
+  // refuse is refused here, where the request names the field: gains >= 0
+  // (u = -v), and for Tustin a positive filter pole, 2 tau > T, i.e. a
+  // cutoff below 1/(pi T) (3183 Hz at 10 kHz; the Nyquist frequency is 5 kHz).
+  for (const auto& [v, f] : {std::pair{p.kp, "/kp"}, std::pair{p.ki, "/ki"}, std::pair{p.kd, "/kd"}})
+    if (v < 0) throw ConfigError(field(pre, f), "must be >= 0");
+  if (p.derivative == DerivativeDiscretization::kTustin && p.derivative_cutoff_hz * kPi * p.ts_s >= 1.0) {
+    throw ConfigError(field(pre, "/derivative_cutoff_hz"), "must be below 1/(pi ts) for the Tustin derivative filter");
   }
 }
 
