@@ -23,3 +23,9 @@ amb_link(amb_ident amb_core)
 amb_module(amb_campaign numerics/campaign)
 amb_link(amb_campaign amb_ident amb_io amb_rotor_design)
 
+
+# Calibration to operating data: any rotor parameters fitted to natural
+# frequencies, closed-loop critical speeds, FRF entries and run-up amplitude
+# ratios (weighted least squares, confidence intervals, identifiability).
+amb_module(amb_calibration numerics/calibration)
+amb_link(amb_calibration amb_rotor_design amb_model)

@@ -243,6 +243,17 @@ OrbitResponse orbit(cdouble x, cdouble y) {
   return o;
 }
 
+CVec unbalance_force(const FemModel& m, const std::vector<Unbalance>& unb, double w) {
+  const cdouble I(0.0, 1.0);
+  CVec F = CVec::Zero(m.n_dof());
+  for (const auto& u : unb) {
+    const cdouble fx = u.mass_eccentricity_kg_m * w * w * std::exp(I * u.phase_rad);
+    F(m.dof_x(u.node)) += fx;
+    F(m.dof_y(u.node)) += -I * fx;
+  }
+  return F;
+}
+
 UnbalanceResponse unbalance_response(const FemModel& m, Boundary b, const std::vector<double>& speeds_rpm,
                                      const std::vector<Unbalance>& unb, const std::vector<int>& nodes) {
   for (size_t i = 0; i < speeds_rpm.size(); ++i)
@@ -262,13 +273,7 @@ UnbalanceResponse unbalance_response(const FemModel& m, Boundary b, const std::v
   for (double rpm : speeds_rpm) {
     const double w = rpm_to_rad_s(rpm);
     const CMat Z = (K - w * w * m.M).cast<cdouble>() + I * w * (C + w * m.G).cast<cdouble>();
-    CVec F = CVec::Zero(m.n_dof());
-    for (const auto& u : unb) {
-      const cdouble fx = u.mass_eccentricity_kg_m * w * w * std::exp(I * u.phase_rad);
-      F(m.dof_x(u.node)) += fx;
-      F(m.dof_y(u.node)) += -I * fx;
-    }
-    const CVec Q = Z.partialPivLu().solve(F);
+    const CVec Q = Z.partialPivLu().solve(unbalance_force(m, unb, w));
     std::vector<OrbitResponse> row;
     for (int n : nodes) row.push_back(orbit(Q(m.dof_x(n)), Q(m.dof_y(n))));
     r.response.push_back(std::move(row));

@@ -146,6 +146,10 @@ struct UnbalanceResponse {
 /// Orbit of a node from its complex x and y amplitudes.
 OrbitResponse orbit(cdouble x, cdouble y);
 
+/// The complex force amplitudes of the unbalance at spin speed omega [rad/s],
+/// n_dof: F_x = m e W^2 e^{i phase}, F_y = -i F_x (a force turning with the rotor).
+CVec unbalance_force(const FemModel& model, const std::vector<Unbalance>& unbalance, double omega_rad_s);
+
 /// Steady-state synchronous response: (K - W^2 M + i W (C + W G)) Q = F with
 /// F_x = m e W^2 e^{i phase}, F_y = -i F_x (a force turning with the rotor).
 UnbalanceResponse unbalance_response(const FemModel& model, Boundary b,

@@ -56,8 +56,10 @@ double& parameter_ref(RotorDescription& r, const std::string& path, const std::s
       if (name == "effective_diameter_m") return s.effective_diameter_m;
       if (name == "outer_diameter_m") return s.outer_diameter_m;
       if (name == "length_m") return s.length_m;
+      if (name == "start_m") return s.start_m;
     } else if (list == "disks") {
       auto& d = element(r.disks, p[1], field);
+      if (name == "position_m") return d.position_m;
       if (name == "mass_kg") return opt(d.mass_kg, field);
       if (name == "polar_inertia_kg_m2") return opt(d.polar_inertia_kg_m2, field);
       if (name == "diametral_inertia_kg_m2") return opt(d.diametral_inertia_kg_m2, field);
@@ -73,10 +75,13 @@ double& parameter_ref(RotorDescription& r, const std::string& path, const std::s
     } else if (list == "point_masses") {
       auto& s = element(r.point_masses, p[1], field);
       if (name == "mass_kg") return s.mass_kg;
+      if (name == "position_m") return s.position_m;
     } else if (list == "ambs") {
       auto& a = element(r.ambs, p[1], field);
       if (name == "kx_n_m") return opt(a.kx_n_m, field);
       if (name == "ki_n_a") return opt(a.ki_n_a, field);
+      if (name == "sensor_position_m") return a.sensor_position_m;
+      if (name == "actuator_position_m") return a.actuator_position_m;
     } else if (list == "bearings") {
       auto& b = element(r.bearings, p[1], field);
       if (name == "kxx") return b.kxx;

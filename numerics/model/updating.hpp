@@ -6,7 +6,10 @@
 // Parameters are named by JSON pointers into the rotor description
 // ("/sleeves/0/effective_diameter_m", "/disks/0/mass_kg", ...), the same
 // paths the rotor file uses, so a lab script can say what to fit without
-// knowing C++. They are fitted in log space (p = p0 e^s): positive by
+// knowing C++ (positions -- "/ambs/1/sensor_position_m", "/disks/0/position_m",
+// "/sleeves/0/start_m" -- are named too; update_model itself fits only
+// strictly positive magnitudes, numerics/calibration fits positions on a
+// linear scale). They are fitted in log space (p = p0 e^s): positive by
 // construction, and the Jacobian is scale free. The solver is Eigen's
 // Levenberg-Marquardt (unsupported/Eigen/NonLinearOptimization, MINPACK's
 // lmdif with a forward-difference Jacobian), bounds enforced by clamping.

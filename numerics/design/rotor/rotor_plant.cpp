@@ -251,6 +251,53 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& m, const Digit
   });
 }
 
+namespace {
+
+// The PID of design::PidAxis at s (continuous, as pid_continuous).
+cdouble pid_at(const PidAxis& p, cdouble s) {
+  const double wf = kTwoPi * p.derivative_cutoff_hz;
+  return p.kp + p.ki / s + p.kd * s * wf / (s + wf);
+}
+
+cdouble lag_at(double bandwidth_hz, cdouble s) { return kTwoPi * bandwidth_hz / (s + kTwoPi * bandwidth_hz); }
+
+}  // namespace
+
+model::UnbalanceResponse closed_loop_unbalance_response(const model::FemModel& m, const DigitalLoop& l,
+                                                        const std::vector<PidAxis>& pid,
+                                                        const std::vector<double>& speeds_rpm,
+                                                        const std::vector<model::Unbalance>& unb,
+                                                        const std::vector<int>& nodes) {
+  validate(l);
+  const Eigen::Index na = static_cast<Eigen::Index>(m.amb_actuator_nodes.size());
+  if (static_cast<Eigen::Index>(pid.size()) != na)
+    throw ConfigError("/pid", "needs one PID per AMB (" + std::to_string(na) + ")");
+  for (const auto& p : pid) validate(p);
+  // The open-loop response of the levitated rotor to the unbalance and to the
+  // AMB currents, then the loop closed on the sensors: Z Q = F + B u, u = -H Cs Q.
+  const auto b = model::Boundary::kAmbLevitated;
+  const Mat K = m.K(b), C = m.C(b), B = m.amb_current_input(), Cs = m.displacement_output(m.amb_sensor_nodes);
+  const double tau = (l.computation_delay_samples + 0.5) * l.ts_s;
+  model::UnbalanceResponse r;
+  r.speeds_rpm = speeds_rpm;
+  r.nodes = nodes;
+  for (double rpm : speeds_rpm) {
+    if (!(rpm > 0) || !std::isfinite(rpm)) throw ConfigError("/speed_rpm", "must be a finite speed > 0");
+    const double w = rpm_to_rad_s(rpm);
+    const cdouble s(0.0, w);
+    const cdouble chain = lag_at(l.amplifier_bandwidth_hz, s) * lag_at(l.sensor_bandwidth_hz, s) * std::exp(-s * tau);
+    CVec h(2 * na);
+    for (Eigen::Index k = 0; k < 2 * na; ++k) h(k) = chain * pid_at(pid[static_cast<size_t>(k % na)], s);
+    CMat Z = (K - w * w * m.M).cast<cdouble>() + s * (C + w * m.G).cast<cdouble>();
+    Z += B.cast<cdouble>() * h.asDiagonal() * Cs.cast<cdouble>();
+    const CVec Q = Z.partialPivLu().solve(model::unbalance_force(m, unb, w));
+    std::vector<model::OrbitResponse> row;
+    for (int n : nodes) row.push_back(model::orbit(Q(m.dof_x(n)), Q(m.dof_y(n))));
+    r.response.push_back(std::move(row));
+  }
+  return r;
+}
+
 DigitalLoop paper_rig_loop() { return DigitalLoop{}; }
 
 std::vector<PidAxis> paper_rig_pid() {

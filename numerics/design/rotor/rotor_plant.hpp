@@ -79,6 +79,21 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& model, const D
                                            const std::vector<double>& speeds_rpm, int n_branches,
                                            int basis_modes = 24);
 
+/// The steady-state synchronous (1x) unbalance response of the rotor in
+/// closed loop with its PID, at each speed: the full FEM model at the
+/// AMB-levitated boundary (open-loop -kx, coupling, bearings, gyroscopics at
+/// the speed) plus, per AMB and axis, the loop's frequency response at the
+/// spin frequency W -- u = -H(iW) y with H = PID x amplifier lag x sensor lag x
+/// e^{-iW tau}, tau = (computation_delay_samples + 1/2) ts (the hold as half a
+/// sample, as the continuous form above). One complex n_dof solve per speed:
+/// what a slow run-up's 1x tracker measures at that speed, without a
+/// simulation. `pid` has one entry per AMB (x and y alike).
+model::UnbalanceResponse closed_loop_unbalance_response(const model::FemModel& model, const DigitalLoop& loop,
+                                                        const std::vector<PidAxis>& pid,
+                                                        const std::vector<double>& speeds_rpm,
+                                                        const std::vector<model::Unbalance>& unbalance,
+                                                        const std::vector<int>& nodes);
+
 /// The two-plane design plant at spin speed omega: current commands
 /// [1x, 2x, 1y, 2y] (AMB order within each plane) -> measured sensors in the
 /// same order, with the gyroscopic coupling of the planes, the amplifier and

@@ -152,3 +152,39 @@ TEST(ClosedLoopCampbell, OverdampedBranchesGiveNoCriticalSpeed) {
 
 }  // namespace
 }  // namespace amb::design::rotor
+
+namespace amb::design::rotor {
+namespace {
+
+// The closed-loop steady-state unbalance response (full FEM + the loop's
+// frequency response at 1x) against two things it does not use: the
+// closed-loop Campbell diagram's first forward critical speed (4723 rpm,
+// eigenvalues of the pseudo-modal state-space loop) and the time-domain
+// run-up on the simulated rig (peak at 4750 rpm, docs/PAPER_RIG.md). The disk's
+// response must peak within 2 % of 4723 rpm: the unbalance peak of a mode
+// with zeta 0.029 sits at wn / sqrt(1 - 2 zeta^2), 0.08 % above it, and the
+// 25 rpm grid adds at most 0.5 %.
+TEST(ClosedLoopUnbalance, DiskPeakIsAtTheFirstForwardCriticalSpeed) {
+  const auto m = model::assemble(model::paper_rig());
+  std::vector<double> rpm;
+  for (double s = 3000; s <= 7000; s += 25) rpm.push_back(s);
+  const auto u = closed_loop_unbalance_response(m, paper_rig_loop(), paper_rig_pid(), rpm,
+                                                {{m.disk_nodes.front(), 1e-5, 0.0}}, m.monitor_nodes);
+  size_t best = 0;
+  for (size_t k = 0; k < rpm.size(); ++k)
+    if (u.response[k][1].major_m > u.response[best][1].major_m) best = k;
+  EXPECT_NEAR(rpm[best], 4723.0, 0.02 * 4723.0);
+  // Unbalance at the disk, the disk's orbit is the largest at its own critical.
+  EXPECT_GT(u.response[best][1].major_m, u.response[best][0].major_m);
+  EXPECT_GT(u.response[best][1].major_m, u.response[best][2].major_m);
+}
+
+TEST(ClosedLoopUnbalance, NeedsOnePidPerAmb) {
+  const auto m = model::assemble(model::paper_rig());
+  EXPECT_THROW(closed_loop_unbalance_response(m, paper_rig_loop(), {paper_rig_pid().front()}, {1000.0},
+                                              {{m.disk_nodes.front(), 1e-5, 0.0}}, m.monitor_nodes),
+               ConfigError);
+}
+
+}  // namespace
+}  // namespace amb::design::rotor
