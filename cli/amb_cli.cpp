@@ -36,7 +36,11 @@ commands (model core):
   campbell    Campbell diagram and critical speeds (--speeds FROM:TO:N, --branches, --basis)
   unbalance   steady-state unbalance response, API 684 AF and separation margin
               (--unbalance POS_M:ME_KGM[:PHASE_DEG] repeatable, --speeds, --op-range MIN:MAX)
-  update      model updating from measured natural frequencies (request: parameters, measured)
+  update      calibration: fit rotor parameters (JSON pointers with bounds, e.g. /ambs/1/sensor_position_m)
+              to measured natural frequencies and operating data -- closed-loop critical speeds, FRF
+              entries, run-up amplitude ratios -- under the request's pid or controller (default the
+              paper PID); weighted least squares with 95 % intervals, correlation and the parameters
+              the data cannot determine (request: parameters, measured, measurements, pid|controller)
   reduce      per-plane modal state-space model, paper Eq. 4 (--modes N, --zeta Z, --force-at POS_M)
 
 commands (controller design; request: schema/design_request.schema.json):

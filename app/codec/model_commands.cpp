@@ -8,6 +8,7 @@
 #include "numerics/model/presets.hpp"
 #include "numerics/model/reduction.hpp"
 #include "numerics/model/updating.hpp"
+#include "app/codec/calibration_json.hpp"
 #include "app/codec/model_json.hpp"
 #include "app/codec/schema.hpp"
 
@@ -141,27 +142,12 @@ json run_model_command(const std::string& cmd, const json& req) {
     return out;
   }
   if (cmd == "update") {
+    // Calibration to operating data (app/codec/calibration_json.hpp); free-free
+    // natural frequencies alone are the impulse-test update of before.
     const Boundary b = boundary_of(req, Boundary::kFreeFree);
-    std::vector<UpdateParameter> params;
-    std::vector<MeasuredFrequency> meas;
-    if (req.contains("parameters")) {
-      for (const auto& p : req.at("parameters"))
-        params.push_back({p.at("path").get<std::string>(), p.value("lower", 0.0), p.value("upper", 0.0)});
-    } else if (req.contains("preset")) {
-      params = paper_update_parameters();
-    } else {
-      throw ConfigError("/parameters", "required (which parameters to fit)");
-    }
-    if (req.contains("measured")) {
-      for (const auto& x : req.at("measured"))
-        meas.push_back({x.at("mode").get<int>(), x.at("freq_hz").get<double>(), x.value("weight", 1.0)});
-    } else if (req.contains("preset")) {
-      meas = paper_impulse_test();
-    } else {
-      throw ConfigError("/measured", "required (the measured natural frequencies)");
-    }
+    const CalibrationRequest cr = calibration_request(req, rotor, b);
     out["boundary"] = to_string(b);
-    out["update"] = to_json(update_model(rotor, params, meas, b));
+    out["update"] = to_json(calibration::calibrate(rotor, cr.parameters, cr.measurements, cr.options), cr.measurements);
     return out;
   }
   if (cmd == "reduce") {

@@ -1,5 +1,6 @@
 #include "app/codec/runs.hpp"
 
+#include "app/codec/calibration_json.hpp"
 #include "app/codec/campaign_commands.hpp"
 #include "app/codec/campaign_config.hpp"
 #include "app/codec/design_commands.hpp"
@@ -31,22 +32,26 @@ RunKind json_kind(std::string name, std::string schema, bool needs_rig, std::str
 
 /// A one-shot command (design-*, check, modes, ...): progress 0 then 1.
 RunKind command_kind(const std::string& name, const std::string& schema, const std::string& summary,
-                     json (*command)(const std::string&, const json&)) {
-  return json_kind(name, schema, false, summary, [name, command](const json& req, const RunContext& ctx) {
-    ctx.check_abort();
-    ctx.report(0, 1);
-    json out = command(name, req);
-    ctx.report(1, 1);
-    return out;
-  });
+                     json (*command)(const std::string&, const json&), std::function<void(const json&)> check = {}) {
+  return json_kind(
+      name, schema, false, summary,
+      [name, command](const json& req, const RunContext& ctx) {
+        ctx.check_abort();
+        ctx.report(0, 1);
+        json out = command(name, req);
+        ctx.report(1, 1);
+        return out;
+      },
+      std::move(check));
 }
 
 RunKind design_kind(const std::string& name, const std::string& summary) {
   return command_kind(name, "design_request", summary, run_design_command);
 }
 
-RunKind model_kind(const std::string& name, const std::string& summary) {
-  return command_kind(name, "model_request", summary, run_model_command);
+RunKind model_kind(const std::string& name, const std::string& summary,
+                   std::function<void(const json&)> check = {}) {
+  return command_kind(name, "model_request", summary, run_model_command, std::move(check));
 }
 
 std::vector<RunKind> make_kinds() {
@@ -58,7 +63,10 @@ std::vector<RunKind> make_kinds() {
   k.push_back(model_kind("modes", "natural frequencies and mode shapes"));
   k.push_back(model_kind("campbell", "Campbell diagram and critical speeds"));
   k.push_back(model_kind("unbalance", "steady-state unbalance response, API 684"));
-  k.push_back(model_kind("update", "model updating from impulse-test natural frequencies"));
+  k.push_back(model_kind("update",
+                         "calibration: rotor parameters fitted to natural frequencies, closed-loop critical speeds, "
+                         "FRF entries and run-up amplitude ratios, with confidence intervals",
+                         check_update_request));
   k.push_back(json_kind("rig", "rig_request", true, "run the 10 kHz loop on the simulated rig for a while",
                         [](const json& req, const RunContext& ctx) {
                           ctx.check_abort();
