@@ -358,27 +358,4 @@ json to_json(const ResponsePeak& p) {
   return j;
 }
 
-json to_json(const UpdateResult& u) {
-  json j;
-  j["parameters"] = json::array();
-  for (size_t k = 0; k < u.paths.size(); ++k) {
-    json p = {{"path", u.paths[k]}, {"initial", u.initial_values[k]}, {"value", u.values[k]}};
-    if (k < u.std_errors.size()) {
-      p["std_error"] = u.std_errors[k];
-      p["ci95"] = {u.values[k] - 1.96 * u.std_errors[k], u.values[k] + 1.96 * u.std_errors[k]};
-    }
-    j["parameters"].push_back(p);
-  }
-  j["modes"] = json::array();
-  for (const auto& m : u.modes)
-    j["modes"].push_back({{"mode", m.mode}, {"measured_hz", m.measured_hz}, {"initial_hz", m.initial_hz},
-                          {"updated_hz", m.updated_hz}, {"initial_error_pct", m.initial_error_pct},
-                          {"updated_error_pct", m.updated_error_pct}});
-  j["iterations"] = u.iterations;
-  j["initial_cost"] = u.initial_cost;
-  j["final_cost"] = u.final_cost;
-  j["updated_rotor"] = to_json(u.updated);
-  return j;
-}
-
 }  // namespace amb::codec

@@ -34,6 +34,5 @@ nlohmann::json modes_to_json(const model::FemModel& m, const std::vector<model::
 nlohmann::json to_json(const model::CampbellResult& c);
 nlohmann::json to_json(const model::UnbalanceResponse& u, const std::vector<std::string>& names);
 nlohmann::json to_json(const model::ResponsePeak& p);
-nlohmann::json to_json(const model::UpdateResult& u);
 
 }  // namespace amb::codec

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "numerics/calibration/calibration.hpp"
+#include "numerics/design/interconnect.hpp"
 #include "numerics/model/presets.hpp"
 #include "numerics/model/updating.hpp"
 #include "rt/core/error.hpp"
@@ -64,6 +65,42 @@ TEST(Calibration, RecoversAHiddenSensorOffsetFromClosedLoopCriticalSpeedsWithin2
               "stated 10 rpm), ci95 [%.4f, %.4f] mm, %d evaluations\n",
               p.value * 1e3, kTrueSensor * 1e3, *p.std_error * 1e3, res.variance_factor,
               *p.std_error_stated * 1e3, *p.ci95_low * 1e3, *p.ci95_high * 1e3, res.evaluations);
+}
+
+// The other operating-data kinds recover the same hidden offset. The truth's
+// FRF entries (the PID-stabilised plant, AMB 2 x -> AMB 2 x, 60-120 Hz around
+// the bending and bearing modes) and its run-up amplitude ratios (AMB 2 over
+// the disk at 4000 and 5000 rpm, unbalance at the disk) are computed on the
+// truth rotor; the fit starts from the preset. 2 mm as the must-show.
+TEST(Calibration, FrfEntriesAndAmplitudeRatiosRecoverTheOffsetToo) {
+  auto truth = model::paper_rig();
+  truth.ambs[1].sensor_position_m = kTrueSensor;
+  const auto m = model::assemble(truth);
+  std::vector<Measurement> frf, ratios;
+  const DiscreteStateSpace p = design::rotor::plant_at_speed(m, design::rotor::paper_rig_loop(), 0.0);
+  for (double hz : {60.0, 80.0, 100.0, 120.0}) {
+    Measurement x;
+    FrfEntry e{hz, 2, 2, {}, FrfTransfer::kPlant, 0.0};
+    // Truth by the predictor's own rule (loop channel 2 = B x = design index 1).
+    e.value = design::frequency_response(p, Vec::Constant(1, 2 * kPi * hz)).front()(1, 1);
+    x.what = e;
+    x.field = "/measurements/" + std::to_string(frf.size());
+    frf.push_back(x);
+  }
+  for (double rpm : {4000.0, 5000.0}) {
+    const auto u = design::rotor::closed_loop_unbalance_response(m, design::rotor::paper_rig_loop(),
+                                                                 design::rotor::paper_rig_pid(), {rpm},
+                                                                 {{m.disk_nodes[0], 1e-5, 0}}, m.monitor_nodes);
+    Measurement x;
+    x.what = AmplitudeRatio{rpm, 2, 1, u.response[0][2].major_m / u.response[0][1].major_m, {}};
+    x.field = "/measurements/" + std::to_string(ratios.size());
+    ratios.push_back(x);
+  }
+  for (const auto* ms : {&frf, &ratios}) {
+    const auto res = calibrate(model::paper_rig(), {{"/ambs/1/sensor_position_m", 0.42, 0.46, Scale::kAuto}}, *ms);
+    EXPECT_NEAR(res.parameters[0].value, kTrueSensor, 2e-3) << res.predictions[0].kind;
+    EXPECT_TRUE(res.parameters[0].determined);
+  }
 }
 
 Measurement natural(int mode, double hz, std::optional<double> sigma = {}) {
