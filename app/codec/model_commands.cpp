@@ -10,6 +10,7 @@
 #include "numerics/model/presets.hpp"
 #include "numerics/model/reduction.hpp"
 #include "numerics/model/updating.hpp"
+#include "app/codec/calibration_json.hpp"
 #include "app/codec/model_json.hpp"
 #include "app/codec/schema.hpp"
 
@@ -143,34 +144,6 @@ void unbalance_json(const RotorDescription& rotor, const FemModel& m, const Unba
   out["api684"] = {{"operating_range_rpm", {op_min, op_max}}, {"planes", peaks}};
 }
 
-struct UpdateOptions {
-  Boundary boundary = Boundary::kFreeFree;
-  std::vector<UpdateParameter> parameters;
-  std::vector<MeasuredFrequency> measured;
-};
-
-UpdateOptions update_options(const json& req) {
-  UpdateOptions o;
-  o.boundary = boundary_of(req, Boundary::kFreeFree);
-  if (req.contains("parameters")) {
-    for (const auto& p : req.at("parameters"))
-      o.parameters.push_back({p.at("path").get<std::string>(), p.value("lower", 0.0), p.value("upper", 0.0)});
-  } else if (req.contains("preset")) {
-    o.parameters = paper_update_parameters();
-  } else {
-    throw ConfigError("/parameters", "required (which parameters to fit)");
-  }
-  if (req.contains("measured")) {
-    for (const auto& x : req.at("measured"))
-      o.measured.push_back({x.at("mode").get<int>(), x.at("freq_hz").get<double>(), x.value("weight", 1.0)});
-  } else if (req.contains("preset")) {
-    o.measured = paper_impulse_test();
-  } else {
-    throw ConfigError("/measured", "required (the measured natural frequencies)");
-  }
-  return o;
-}
-
 PlaneModelOptions reduce_options(const json& req, const FemModel& m) {
   PlaneModelOptions o;
   o.boundary = boundary_of(req, Boundary::kAmbLevitated);
@@ -216,9 +189,12 @@ json run_model_command(const std::string& cmd, const json& req) {
   } else if (cmd == "unbalance") {
     unbalance_json(rotor, m, unbalance_options(req, m), out);
   } else if (cmd == "update") {
-    const UpdateOptions o = update_options(req);
-    out["boundary"] = to_string(o.boundary);
-    out["update"] = to_json(update_model(rotor, o.parameters, o.measured, o.boundary));
+    // Calibration to operating data (app/codec/calibration_json.hpp); free-free
+    // natural frequencies alone are the impulse-test update of before.
+    const Boundary b = boundary_of(req, Boundary::kFreeFree);
+    const CalibrationRequest cr = calibration_request(req, rotor, b);
+    out["boundary"] = to_string(b);
+    out["update"] = to_json(calibration::calibrate(rotor, cr.parameters, cr.measurements, cr.options), cr.measurements);
   } else if (cmd == "reduce") {
     reduce_json(m, reduce_options(req, m), out);
   } else {
