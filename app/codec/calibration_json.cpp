@@ -125,7 +125,7 @@ std::vector<Measurement> measurements_of(const json& req, const model::RotorDesc
 std::vector<design::PidAxis> pid_of(const json& req, size_t n_amb) {
   if (req.contains("pid") && req.contains("controller"))
     throw ConfigError("/pid", "give pid or controller, not both");
-  ControllerFile cf;
+  design::rotor::Controller cf;
   if (req.contains("pid")) {
     json file = {{"format", "amb-controller/1"}, {"kind", "pid"}, {"ts_s", design::rotor::paper_rig_loop().ts_s},
                  {"pid", json::array()}};

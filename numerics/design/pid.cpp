@@ -2,7 +2,6 @@
 #include "numerics/design/pid.hpp"
 
 #include <cmath>
-#include <utility>
 
 #include "rt/core/error.hpp"
 #include "numerics/design/interconnect.hpp"
@@ -34,12 +33,11 @@ void validate(const PidAxis& p, const std::string& pre) {
   if (p.ts_s <= 0) throw ConfigError(field(pre, "/ts_s"), "must be > 0");
   if (p.output_limit <= 0) throw ConfigError(field(pre, "/output_limit"), "must be > 0");
   if (p.derivative_cutoff_hz <= 0) throw ConfigError(field(pre, "/derivative_cutoff_hz"), "must be > 0");
-  // The RT PID's limits (rt/control/pid.hpp), so that a design the rig would
-  // refuse is refused here, where the request names the field: gains >= 0
-  // (u = -v), and for Tustin a positive filter pole, 2 tau > T, i.e. a
-  // cutoff below 1/(pi T) (3183 Hz at 10 kHz; the Nyquist frequency is 5 kHz).
-  for (const auto& [v, f] : {std::pair{p.kp, "/kp"}, std::pair{p.ki, "/ki"}, std::pair{p.kd, "/kd"}})
-    if (v < 0) throw ConfigError(field(pre, f), "must be >= 0");
+  // The RT PID's limit (rt/control/pid.hpp), so that a design the rig would
+  // refuse is refused here, where the request names the field: for Tustin a
+  // positive filter pole, 2 tau > T, i.e. a cutoff below 1/(pi T) (3183 Hz at
+  // 10 kHz; the Nyquist frequency is 5 kHz). Negative gains stay designable:
+  // the checks show such a loop unstable (tests design one on purpose).
   if (p.derivative == DerivativeDiscretization::kTustin && p.derivative_cutoff_hz * kPi * p.ts_s >= 1.0) {
     throw ConfigError(field(pre, "/derivative_cutoff_hz"), "must be below 1/(pi ts) for the Tustin derivative filter");
   }

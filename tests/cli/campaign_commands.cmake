@@ -71,8 +71,8 @@ endfunction()
 # request enters (the kind's prepare, as in ambd) names its stop_hz. Before issue 13 the CLI skipped the
 # cross-field check and the campaign's own check named /frequencies_hz/1, a field the request did not have.
 expect_refused("/frequencies/stop_hz" frf --frequencies 100:5000:2)
-file(WRITE ${WORK}/paper_bad_pid.json "{\"preset\": \"paper-rig\", \"pid\": [{\"kp\": -1, \"ki\": 0, \"kd\": 10}]}")
-expect_refused("/pid/0/kp" paper --request ${WORK}/paper_bad_pid.json)
+file(WRITE ${WORK}/paper_bad_pid.json "{\"preset\": \"paper-rig\", \"pid\": [{\"kp\": 8000, \"ki\": 0, \"kd\": 10, \"derivative_cutoff_hz\": 4000}]}")
+expect_refused("/pid/0/derivative_cutoff_hz" paper --request ${WORK}/paper_bad_pid.json)
 expect_refused("/unbalance/0/position_m" runup --preset paper-rig --unbalance 0.7:1e-5)
 expect_refused("/unbalance_kg_m" runup --preset paper-rig --unbalance 0.3:1e-5 --unbalance-kgm 1e-5)
 file(WRITE ${WORK}/short.json "{\"preset\": \"paper-rig\", \"frequencies_hz\": [10], \"record_samples\": 1000}")
