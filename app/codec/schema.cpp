@@ -73,6 +73,13 @@ std::map<std::string, std::uint64_t, std::less<>> g_counts;
 
 }  // namespace
 
+void precompile_schemas() {
+  for (const auto& [name, text] : embedded_schemas()) {
+    if (text.find("\"$schema\"") == std::string_view::npos) continue;  // not a JSON Schema (openapi.json)
+    compiled(name);
+  }
+}
+
 std::uint64_t schema_validations(std::string_view name) {
   std::lock_guard lock(g_count_mutex);
   const auto it = g_counts.find(name);

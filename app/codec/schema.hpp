@@ -21,6 +21,11 @@ namespace amb::codec {
 void validate_schema(const std::string& name, const nlohmann::json& doc,
                      const std::string& pointer_prefix = "");
 
+/// Compiles every embedded schema now. The compiled schemas are cached under
+/// one lock on first use; a daemon calls this at start so that no request
+/// handler waits behind another one's compilation.
+void precompile_schemas();
+
 /// How many documents this process has validated against schema `name`
 /// (tests count validations: a request that enters once is validated once).
 std::uint64_t schema_validations(std::string_view name);

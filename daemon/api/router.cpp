@@ -327,6 +327,7 @@ Response static_file(const Request& req, Services& s) {
 }  // namespace
 
 Router::Router() {
+  codec::precompile_schemas();  // no handler compiles a schema (under its lock) on a first request
   const Role V = Role::kViewer, O = Role::kOperator, N = Role::kNone;
   const Lane C = Lane::kCompute;
   routes_ = {

@@ -215,9 +215,11 @@ void LiveRig::clear_fault() {
 }
 
 void LiveRig::offer(const design::rotor::Controller& controller, std::uint32_t id, const std::string& name) {
-  std::lock_guard lock(mutex_);
+  // Built and validated before the lock: the handlers that read the rig state
+  // take the same mutex and must not wait behind the allocation.
   auto c = design::rotor::rt_controller(controller, id);
   loop_.validate_controller(*c);
+  std::lock_guard lock(mutex_);  // one producer at a time for the loop's mailbox
   names_[id] = name;
   loop_.offer_controller(std::move(c));
 }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <thread>
 #include <vector>
 
@@ -94,14 +95,40 @@ TEST(Supervision, ActivationJudgesTheRunningProfile) {
   EXPECT_TRUE(refused_logged) << items.dump();
 }
 
+// This thread's scheduler accounting so far (/proc/thread-self/schedstat, in
+// ms): time on a CPU and time runnable but waiting for one (preempted on a
+// loaded host). Over a call, wall - on_cpu - runnable is the time the thread
+// slept: waiting on a lock, a condition, I/O or a timer -- blocking.
+struct ThreadClock {
+  double on_cpu_ms = 0, runnable_ms = 0;
+  bool known = false;
+};
+ThreadClock thread_clock() {
+  ThreadClock c;
+  if (std::FILE* f = std::fopen("/proc/thread-self/schedstat", "r")) {
+    unsigned long long run = 0, wait = 0;
+    c.known = std::fscanf(f, "%llu %llu", &run, &wait) == 2;
+    std::fclose(f);
+    c.on_cpu_ms = static_cast<double>(run) * 1e-6;
+    c.runnable_ms = static_cast<double>(wait) * 1e-6;
+  }
+  return c;
+}
+
 // 200 concurrent activation and status requests from 4 threads (ambd's
-// default handler pool): every handler call returns within 10 ms (p99) --
-// the activation's checks run on the activation service's thread, a full
-// queue answers 429 at once, controllers are read from the store's cache.
+// default handler pool): no handler call blocks for 10 ms -- the activation's
+// checks run on the activation service's thread, a full queue answers 429 at
+// once, controllers are read from the store's cache. Measured per call from
+// the scheduler's accounting: the time it slept (wall - on CPU - runnable) is
+// under 10 ms, and so is the time it computed. Time spent runnable but
+// preempted is the host's load, not the handler's doing; on a quiet machine
+// the wall time itself is well under 10 ms (its p99 is printed). Without
+// schedstat the wall time is the bound.
 TEST(Supervision, ActivationNeverBlocksAHandlerThread) {
   DaemonFixture d;
   const auto id = upload(d, pid_file_scaled(d, 1.0));
-  std::vector<double> ms(200, 0.0);
+  std::vector<double> ms(200, 0.0), cpu_ms(200, 0.0), slept_ms(200, 0.0);
+  std::atomic<bool> schedstat{true};
   std::vector<int> status(200, 0);
   std::atomic<int> next{0};
   std::vector<std::thread> pool;
@@ -113,10 +140,15 @@ TEST(Supervision, ActivationNeverBlocksAHandlerThread) {
         r.target = i % 2 ? "/api/v1/rig" : "/api/v1/controllers/" + std::to_string(id) + "/activate";
         split_target(r.target, r.path, r.query);
         if (r.method == "POST") r.headers["content-type"] = "application/json";
+        const auto c0 = thread_clock();
         const auto t0 = std::chrono::steady_clock::now();
         Response resp = d.router.handle(r, *d.services);
-        ms[static_cast<std::size_t>(i)] =
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        const auto k = static_cast<std::size_t>(i);
+        ms[k] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        const auto c1 = thread_clock();
+        cpu_ms[k] = c1.on_cpu_ms - c0.on_cpu_ms;
+        slept_ms[k] = ms[k] - cpu_ms[k] - (c1.runnable_ms - c0.runnable_ms);
+        if (!c0.known || !c1.known) schedstat = false;
         status[static_cast<std::size_t>(i)] = resp.defer ? 202 : resp.status;
         if (resp.defer) resp.defer([](Response) {});
       }
@@ -128,7 +160,17 @@ TEST(Supervision, ActivationNeverBlocksAHandlerThread) {
   std::printf("handler time over 200 requests: median %.3f ms, p99 %.3f ms, max %.3f ms; %ld deferred, %ld 429\n",
               sorted[100], sorted[198], sorted[199], std::count(status.begin(), status.end(), 202),
               std::count(status.begin(), status.end(), 429));
-  EXPECT_LT(sorted[198], 10.0);
+  const auto longest = std::max_element(slept_ms.begin(), slept_ms.end());
+  std::printf("longest sleep in a handler %.3f ms, request %ld (schedstat %s)\n", *longest,
+              static_cast<long>(longest - slept_ms.begin()), schedstat ? "yes" : "no");
+  for (std::size_t k = 0; k < ms.size(); ++k) {
+    if (!schedstat) {
+      EXPECT_LT(ms[k], 10.0) << "request " << k;
+      continue;
+    }
+    EXPECT_LT(slept_ms[k], 10.0) << "request " << k << " slept " << slept_ms[k] << " ms of " << ms[k];
+    EXPECT_LT(cpu_ms[k], 10.0) << "request " << k << " computed for " << cpu_ms[k] << " ms";
+  }
   for (int i = 1; i < 200; i += 2) EXPECT_EQ(status[static_cast<std::size_t>(i)], 200);
   EXPECT_GT(std::count(status.begin(), status.end(), 202), 0);
 }
