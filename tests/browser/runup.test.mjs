@@ -18,6 +18,82 @@ after(async () => {
   if (daemon) await daemon.stop();
 });
 
+/** What the Bode and polar views show, with the polar canvases' pixels in each plane's colour. */
+const viewsState = () => page.evaluate(() => {
+  const v = window.__amb.app.runups.views;
+  const s = v.stats();
+  s.title = document.getElementById('runup-views-title').textContent;
+  s.pixels = {};
+  for (const c of document.querySelectorAll('#runup-polar canvas')) {
+    const rgb = { amb1: [0x1f, 0x6f, 0xeb], disk: [0xcf, 0x22, 0x2e], amb2: [0x1a, 0x7f, 0x37] }[c.dataset.plane];
+    const img = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < img.length; i += 4) {
+      if (img[i + 3] > 200 && Math.abs(img[i] - rgb[0]) < 40 && Math.abs(img[i + 1] - rgb[1]) < 40 && Math.abs(img[i + 2] - rgb[2]) < 40) n++;
+    }
+    s.pixels[c.dataset.plane] = n;
+  }
+  return s;
+});
+
+/** The run's rows as the daemon stores them (GET /runs/{id}/points, every page). */
+async function restRows(id) {
+  const rows = [];
+  let cursor = null;
+  do {
+    const r = await rest(daemon, 'GET', `/api/v1/runs/${id}/points?limit=500${cursor ? `&cursor=${encodeURIComponent(cursor)}` : ''}`);
+    assert.equal(r.status, 200, `points of run ${id}: ${r.status}`);
+    rows.push(...r.data.items.map((it) => it.row));
+    cursor = r.data.next_cursor;
+  } while (cursor);
+  return rows;
+}
+
+const PLANE_KEYS = ['amb1', 'disk', 'amb2'];
+
+/** The Bode plot has each plane's amplitude and phase with finite values at every row; the polar plots draw. */
+async function checkBodePolar(id, baselineId = null) {
+  await page.waitForFunction((rid) => window.__amb.app.runups.views.stats().run === rid, String(id), { timeout: 20000 });
+  const v = await viewsState();
+  const rows = await restRows(id);
+  const result = (await rest(daemon, 'GET', `/api/v1/runs/${id}/result`)).data;
+  const speeds = rows.map((r) => r.speed_rpm);
+  const rising = speeds.filter((s, i) => i === 0 || s > Math.max(...speeds.slice(0, i))).length;
+  console.log(`Bode/polar of run #${id}: ${rows.length} rows (${rising} rising in speed); amp ${v.amp.map((s) => `${s.label}:${s.finite}`).join(' ')}; ` +
+    `phase ${v.phase.map((s) => `${s.label}:${s.finite}`).join(' ')}; polar ${PLANE_KEYS.map((k) => `${k}: ${v.polar[k].points} pts, ${v.polar[k].marks} speed marks, ` +
+    `resonances [${v.polar[k].resonances.join('; ')}], ${v.pixels[k]} px`).join(' | ')}`);
+  assert.ok(rows.length >= 10, `run #${id} has ${rows.length} rows`);
+  assert.equal(v.ampLog, true, 'Bode amplitude axis is logarithmic');
+  for (let i = 0; i < 3; i++) {
+    assert.equal(v.amp[i].show, true);
+    assert.equal(v.amp[i].finite, rising, `Bode amplitude of ${v.amp[i].label}: ${v.amp[i].finite} finite values for ${rising} rows`);
+    assert.equal(v.phase[i].finite, rising, `Bode phase of ${v.phase[i].label}: ${v.phase[i].finite} finite values for ${rising} rows`);
+  }
+  // the plotted values are the rows' own (amplitude) and the phase unwrapped (the same modulo 360)
+  const plotted = await page.evaluate(() => { const v = window.__amb.app.runups.views; return { x: v.amp.data[0], amp: v.amp.data[2], ph: v.phase.data[2] }; });
+  const diskRow = rows.find((r) => r.speed_rpm === plotted.x[Math.floor(plotted.x.length / 2)]);
+  const k = Math.floor(plotted.x.length / 2);
+  assert.ok(Math.abs(plotted.amp[k] - diskRow.planes.disk.amp_um) < 1e-9 * diskRow.planes.disk.amp_um, 'plotted disk amplitude is the row value');
+  const dph = ((plotted.ph[k] - diskRow.planes.disk.phase_deg) % 360 + 360) % 360;
+  assert.ok(dph < 1e-6 || 360 - dph < 1e-6, `plotted disk phase ${plotted.ph[k]} is not the row's ${diskRow.planes.disk.phase_deg} modulo 360`);
+  const top = Math.max(...speeds);
+  for (const key of PLANE_KEYS) {
+    const p = v.polar[key];
+    assert.equal(p.points, rising, `polar ${key}: ${p.points} phasors for ${rising} rows`);
+    assert.equal(p.marks, Math.floor(top / 1000) - Math.ceil(Math.min(...speeds) / 1000) + 1, `polar ${key}: ${p.marks} speed marks up to ${top} rpm`);
+    assert.ok(v.pixels[key] > 100, `polar ${key}: the curve is not drawn (${v.pixels[key]} pixels in the plane's colour)`);
+    const peaks = (result.peaks || []).filter((pk) => pk.plane === key && pk.speed_rpm >= Math.min(...speeds) && pk.speed_rpm <= top);
+    assert.equal(p.resonances.length, peaks.length, `polar ${key}: resonance labels ${p.resonances} for peaks ${peaks.map((pk) => pk.speed_rpm)}`);
+    peaks.forEach((pk, i) => assert.ok(p.resonances[i].includes(Math.round(pk.speed_rpm).toLocaleString('en-US')), `polar ${key}: label "${p.resonances[i]}" for ${pk.speed_rpm} rpm`));
+    // the phasor radius is the x 1x amplitude: the largest drawn radius is the rows' largest |x1x|
+    const drawnRows = baselineId ? rows.concat(await restRows(baselineId)) : rows;
+    const rmax = Math.max(...drawnRows.map((r) => Math.hypot(...r.planes[key].x1x_um)));
+    assert.ok(p.rmax_um >= rmax && p.rmax_um < 2.5 * rmax, `polar ${key}: scale ${p.rmax_um} um for phasors up to ${rmax} um`);
+  }
+  assert.ok(PLANE_KEYS.some((k2) => v.polar[k2].resonances.length > 0), 'no resonance labelled in any plane of a run-up to 10,000 rpm');
+  return v;
+}
+
 async function runupFromForm({ maxRpm, accel, unbalance, controllerId = '' }) {
   await showTab(page, 'runups');
   await page.fill('#runup-form [name=max_rpm]', String(maxRpm));
@@ -68,6 +144,8 @@ test('a run-up from the form fills the amplitude plot and Table 3', { timeout: 3
   });
   assert.equal(series.distr, 3, 'amplitude axis is logarithmic');
   for (const n of series.nonNull) assert.ok(n > 0, `a plane has no plotted amplitude: ${series.nonNull}`);
+  const v = await checkBodePolar(id);
+  assert.equal(v.baseline, null, 'the first run-up is its own baseline: nothing overlaid');
   await shot(page, 'runup-pid');
 });
 
@@ -100,6 +178,24 @@ test('Table 3 compares a PID + LQG2 run-up with the PID baseline (ratios)', { ti
   assert.ok(r.both >= 6, 'low speed and 1st resonance in both rows');
   assert.equal(r.ratios.length, r.both, `a ratio for every value present in both rows: ${r.ratios}`);
   await shot(page, 'runup-table3-compare');
+  // Bode and polar of the LQG2 run with the PID baseline overlaid; the baseline selector takes it away
+  const v = await checkBodePolar(id2, r.baseline);
+  assert.equal(v.baseline, r.baseline, `overlaid baseline ${v.baseline}, Table 3 baseline ${r.baseline}`);
+  assert.match(v.title, new RegExp(`baseline #${r.baseline}`));
+  const baseRows = (await restRows(r.baseline)).length;
+  for (let i = 3; i < 6; i++) {
+    assert.equal(v.amp[i].show, true, `${v.amp[i].label} not shown`);
+    assert.ok(v.amp[i].finite >= baseRows - 2 && v.phase[i].finite >= baseRows - 2, `${v.amp[i].label}: ${v.amp[i].finite} / ${v.phase[i].finite} finite for ${baseRows} rows`);
+  }
+  for (const key of PLANE_KEYS) assert.ok(v.polar[key].baseline_points >= baseRows - 2, `polar ${key}: baseline ${v.polar[key].baseline_points} points`);
+  await page.evaluate(() => document.getElementById('runup-views').scrollIntoView());
+  await shot(page, 'runup-bode-polar-baseline');
+  await page.selectOption('#runup-baseline', '');
+  await page.waitForFunction(() => window.__amb.app.runups.views.stats().baseline === null, null, { timeout: 10000 });
+  const off = await viewsState();
+  assert.ok(off.amp.slice(3).every((s) => !s.show) && PLANE_KEYS.every((k) => off.polar[k].baseline_points === 0), 'baseline still drawn after choosing none');
+  await page.selectOption('#runup-baseline', r.baseline);
+  await page.waitForFunction((b) => window.__amb.app.runups.views.stats().baseline === b, r.baseline, { timeout: 10000 });
   await showTab(page, 'runs');
   await page.waitForSelector(`#runs-table tr[data-run-id="${id2}"] a[data-fmt=csv]`);
   const href = await page.getAttribute(`#runs-table tr[data-run-id="${id2}"] a[data-fmt=csv]`, 'href');

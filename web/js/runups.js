@@ -5,6 +5,7 @@
 import { fmt, fmtTime, el } from './api.js';
 import { makePlot, PLANES, logSafe, logAxisValues, logRange } from './plots.js';
 import { startRun, watchRun, runResult, listRuns, TERMINAL } from './runs.js';
+import { RunupViews, runRows } from './runup_views.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -25,7 +26,9 @@ export class RunupPanel {
     $('runup-quantity').addEventListener('change', () => this.draw());
     app.on('runs-changed', () => this.refreshRuns());
     app.on('role', () => this.updateButtons());
+    $('runup-baseline').addEventListener('change', (ev) => this.chooseBaseline(ev.target.value || null));
     this.makePlot();
+    this.views = new RunupViews();
   }
 
   updateButtons() {
@@ -70,6 +73,8 @@ export class RunupPanel {
     if (this.watch) this.watch.stop();
     this.live = { id, speeds: [], planes: Object.fromEntries(PLANES.map((p) => [p.key, { amp_um: [], radius_um: [] }])) };
     this.focus = null;
+    this.liveRows = [];
+    this.views.setRun({ id: String(id), rows: this.liveRows, live: true });
     $('runup-plot-title').textContent = `run #${id} (live)`;
     $('runup-plot').dataset.runId = id;
     this.draw();
@@ -93,6 +98,8 @@ export class RunupPanel {
   addPoint(row) {
     if (!row || !this.live || typeof row.speed_rpm !== 'number') return;
     this.live.speeds.push(row.speed_rpm);
+    this.liveRows.push(row);
+    this.views.rowAdded();
     for (const p of PLANES) {
       const v = (row.planes && row.planes[p.key]) || {};
       this.live.planes[p.key].amp_um.push(v.amp_um ?? null);
@@ -106,8 +113,10 @@ export class RunupPanel {
 
   async showRun(id) {
     try {
-      const result = await runResult(id);
+      const [result, rows] = await Promise.all([runResult(id), runRows(id)]);
       this.focus = { id, result };
+      this.views.setRun({ id, rows, result });
+      if (this.baseline && !this.views.baseline) await this.chooseBaseline(this.baseline);
       this.live = null;
       $('runup-plot-title').textContent = `run #${id}`;
       $('runup-plot').dataset.runId = id;
@@ -151,7 +160,7 @@ export class RunupPanel {
         el('td', {}, el('input', { type: 'checkbox', 'aria-label': `show run ${id}`, checked: this.selected.has(id), disabled: !done,
           onchange: (ev) => { if (ev.target.checked) this.selected.add(id); else this.selected.delete(id); this.renderTable(); } })),
         el('td', {}, el('input', { type: 'radio', name: 'runup-baseline', 'aria-label': `baseline run ${id}`, checked: this.baseline === id, disabled: !done,
-          onchange: () => { this.baseline = id; this.selected.add(id); this.refreshRuns(); } })),
+          onchange: () => this.chooseBaseline(id) })),
         el('td', { text: `#${id}` }),
         el('td', {}, el('span', { class: 'state', dataset: { state: r.state }, text: r.state })),
         el('td', { text: ctlName(r) }),
@@ -165,7 +174,31 @@ export class RunupPanel {
       return tr;
     }));
     this.ctlNames = Object.fromEntries(this.runs.map((r) => [String(r.id), ctlName(r)]));
+    this.fillBaselineSelect();
     await this.renderTable();
+  }
+
+  /** The baseline for Table 3's ratios and the Bode and polar overlays (null: none). */
+  async chooseBaseline(id) {
+    this.baseline = id ? String(id) : null;
+    if (this.baseline) this.selected.add(this.baseline);
+    let base = null;
+    if (this.baseline) {
+      try {
+        const [result, rows] = await Promise.all([runResult(this.baseline), runRows(this.baseline)]);
+        base = { id: this.baseline, rows, result };
+      } catch { /* on the status bar */ }
+    }
+    this.views.setBaseline(base);
+    await this.refreshRuns();
+  }
+
+  fillBaselineSelect() {
+    const sel = $('runup-baseline');
+    const done = this.runs.filter((r) => r.state === 'completed');
+    sel.replaceChildren(el('option', { value: '', text: '(no baseline)' }),
+      ...done.map((r) => el('option', { value: String(r.id), text: `#${r.id} ${(this.ctlNames && this.ctlNames[String(r.id)]) || ''}` })));
+    sel.value = this.baseline && done.some((r) => String(r.id) === this.baseline) ? this.baseline : '';
   }
 
   async renderTable() {
