@@ -162,6 +162,8 @@ test('rig panel: levitate and set speed from the buttons; live orbits receive da
   const second = await sample();
   console.log(`orbits: ${first.n} -> ${second.n} points in 3 s (three planes), last t_s ${first.t} -> ${second.t}, last amb1 x ${first.x} -> ${second.x} um; rig ${second.lifecycle} (faults: ${second.faults}); stream ${JSON.stringify(second.stream)}; last frame ${JSON.stringify(second.msg)}`);
   assert.ok(second.n > first.n + 3 * 30, `orbit points did not grow with live telemetry: ${first.n} -> ${second.n}`);
+  // the daemon's base rate: the shortest bucket it folds (a 60 Hz bucket covers most of a revolution at 3000 rpm)
+  assert.equal(second.stream.telemetryHz, 1000, `the stream subscribed at ${second.stream.telemetryHz} Hz, not 1 kHz`);
   assert.ok(second.t > first.t, `the orbit view's latest point did not move on in time: t_s ${first.t} -> ${second.t}`);
   // the view is redrawn once per frame: it may be a frame behind the ring, never further than that
   assert.ok(second.dataPoints > first.n && second.dataPoints <= second.n, `the orbit view was not redrawn with new points: drawn ${second.dataPoints}, ring ${first.n} -> ${second.n}`);
@@ -185,5 +187,70 @@ test('rig panel: levitate and set speed from the buttons; live orbits receive da
   }
   const bad = unexpectedErrors(errors);
   assert.deepEqual(bad, [], `console/page errors: ${JSON.stringify(bad)}`);
+  await context.close();
+});
+
+// Known orbits fed through the WebSocket handler's path, four times faster than the orbit view's 1 kHz
+// sample rate so that its decimation has to act: every drawn point must be a whole fed sample (on the true
+// orbit; keeping the x peak and the y peak of a bucket separately puts points off it and draws a circle as a
+// square), the axes are autoscaled to the orbit with equal x and y spans, the clearance circle comes with its
+// checkbox, and the time traces are in seconds.
+test('orbits: whole-sample decimation, autoscale, clearance checkbox, time unit', { timeout: 60000 }, async () => {
+  const { page, context, errors } = await openDashboard(browser, daemon);
+  const ORB = { amb1: { cx: 0, cy: 0, a: 120, b: 40 }, disk: { cx: 0, cy: 0, a: 80, b: 80 }, amb2: { cx: 30, cy: -20, a: 10, b: 10 } };
+  const fed = await page.evaluate((orb) => {
+    const amb = window.__amb;
+    amb.app.stream.close();  // only fed frames in the rings
+    // 1.25 s at 4 kHz (50 Hz whirl: 80 samples per revolution), after the rig time the rings hold: the fed
+    // samples fill the 1000-point rings on their own
+    const N = 5000;
+    const t0 = Math.ceil(Math.max(0, ...Object.values(amb.app.orbits.rings).map((r) => (r.count ? r.t[(r.head - 1 + r.n) % r.n] : 0)))) + 1;
+    for (let k = 0; k < N; k++) {
+      const t = t0 + k / 4000, w = 2 * Math.PI * 50 * t;
+      const planes = {};
+      for (const [key, o] of Object.entries(orb)) planes[key] = { x_um: o.cx + o.a * Math.cos(w), y_um: o.cy + o.b * Math.sin(w) };
+      amb.feedTelemetry({ type: 'telemetry', t_s: t, speed_rpm: 3000, lifecycle: 'levitated', dropped: 0, currents_A: [0, 0, 0, 0], planes });
+    }
+    return { N, t0 };
+  }, ORB);
+  const drawn = () => page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(() => {
+    const o = window.__amb.app.orbits;
+    resolve(Object.fromEntries(Object.entries(o.orbitPlots).map(([k, u]) => [k, {
+      x: Array.from(u.data[2][0]), y: Array.from(u.data[2][1]), clearance: u.data[1][0].length,
+      sx: [u.scales.x.min, u.scales.x.max], sy: [u.scales.y.min, u.scales.y.max],
+      trace: { xLabel: o.tracePlots[k].axes[0].label, t: Array.from(o.tracePlots[k].data[0]) } }])));
+  }))));
+  const d = await drawn();
+  for (const [key, o] of Object.entries(ORB)) {
+    const p = d[key];
+    const off = Math.max(...p.x.map((x, i) => Math.abs(((x - o.cx) / o.a) ** 2 + ((p.y[i] - o.cy) / o.b) ** 2 - 1)));
+    const ext = [Math.max(...p.x) - Math.min(...p.x), Math.max(...p.y) - Math.min(...p.y)];
+    const span = [p.sx[1] - p.sx[0], p.sy[1] - p.sy[0]];
+    console.log(`orbit ${key}: ${p.x.length} points drawn of ${fed.N} fed, largest off-orbit ${off.toExponential(2)}, extents ${ext.map((v) => v.toFixed(1))} um, axis spans ${span.map((v) => v.toFixed(1))} um`);
+    assert.equal(p.x.length, 1000, `${key}: not decimated to the 1 kHz sample rate (a full ring): ${p.x.length} of ${fed.N}`);
+    assert.ok(off < 1e-6, `${key}: a drawn point is off the fed orbit by ${off} (x and y of different samples?)`);
+    // whole samples 18 degrees apart (one in four): an extent is at least cos 18 deg of the orbit's, never more
+    const fits = (e, full) => e <= full * (1 + 1e-9) && e >= 0.95 * full;
+    assert.ok(fits(ext[0], 2 * o.a) && fits(ext[1], 2 * o.b), `${key}: drawn extents ${ext} for ${2 * o.a} x ${2 * o.b}`);
+    assert.ok(Math.abs(span[0] - span[1]) < 1e-6 * span[0], `${key}: x and y axes have different spans ${span} (a circle would not be round)`);
+    const big = Math.max(2 * o.a, 2 * o.b);
+    assert.ok(span[0] >= big && span[0] <= 1.3 * big, `${key}: axes not autoscaled to the orbit: span ${span[0]} for an orbit of ${big} um`);
+    assert.ok(p.sx[0] <= o.cx - o.a && p.sx[1] >= o.cx + o.a && p.sy[0] <= o.cy - o.b && p.sy[1] >= o.cy + o.b, `${key}: the orbit is not inside the axes ${p.sx} ${p.sy}`);
+    assert.equal(p.clearance, 0, `${key}: clearance circle drawn with its checkbox off`);
+    assert.equal(p.trace.xLabel, 'rig time (s)');
+    assert.ok(Math.abs(p.trace.t[p.trace.t.length - 1] - (fed.t0 + (fed.N - 2) / 4000)) < 3e-3, `${key}: trace time is not the rig time in s: ${p.trace.t.slice(-1)}`);
+  }
+  await shot(page, 'orbits-fed-ellipses');
+  await page.check('#orbit-clearance');
+  const c = await drawn();
+  for (const key of Object.keys(ORB)) {
+    assert.ok(c[key].clearance > 100, `${key}: clearance circle not drawn when ticked`);
+    assert.ok(c[key].sx[0] <= -250 && c[key].sx[1] >= 250 && c[key].sy[0] <= -250 && c[key].sy[1] >= 250, `${key}: axes do not show the 250 um clearance: ${c[key].sx} ${c[key].sy}`);
+  }
+  await shot(page, 'orbits-fed-clearance');
+  await page.uncheck('#orbit-clearance');
+  const u = await drawn();
+  assert.ok(u.disk.sx[1] - u.disk.sx[0] <= 1.3 * 160, `disk axes not back to the orbit after unticking the clearance: ${u.disk.sx}`);
+  assert.deepEqual(unexpectedErrors(errors), []);
   await context.close();
 });

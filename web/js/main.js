@@ -20,7 +20,10 @@ class App {
     this.role = null;
     this.listeners = new Map();
     this.pointBuffer = new Map(); // run_id -> rows that arrived before a panel watched the run
-    this.stream = new Stream({ telemetryHz: 60 });
+    // the daemon's base rate (1 kHz): each frame is then one sample folded from the loop's frames of a
+    // millisecond. At a lower rate the daemon keeps each channel's peak of a longer bucket separately, and
+    // x and y of different instants draw an orbit as a square. The orbit view decimates by whole samples.
+    this.stream = new Stream({ telemetryHz: 1000 });
     this.runPointsSeen = 0;
     this.stream.on('run_point', (m) => {
       this.runPointsSeen++;
@@ -127,13 +130,14 @@ async function main() {
     feedTelemetry: (msg) => app.stream.handle(msg),
     orbitPointCount: () => (app.orbits ? app.orbits.pointCount() : 0),
     orbitStats: () => (app.orbits ? app.orbits.stats() : null),
-    streamStats: () => ({ state: app.stream.state, received: app.stream.received, lastSeq: app.stream.lastSeq, seqGaps: app.stream.seqGaps }),
+    streamStats: () => ({ state: app.stream.state, received: app.stream.received, lastSeq: app.stream.lastSeq, seqGaps: app.stream.seqGaps,
+      telemetryHz: app.stream.subscribedHz }),
   };
   $('status-clear').addEventListener('click', () => status('', 'info'));
   const show = setupTabs(app);
   app.showTab = show;
 
-  app.orbits = new Orbits({ root: $('orbits'), tracesRoot: $('traces'), capacity: 1000,
+  app.orbits = new Orbits({ root: $('orbits'), tracesRoot: $('traces'), capacity: 1000, sampleHz: 1000, clearanceBox: $('orbit-clearance'),
     isVisible: () => app.currentTab === 'rig' && !document.hidden });
   $('orbit-n').textContent = String(app.orbits.capacity);
   app.stream.on('telemetry', (m) => app.orbits.feedTelemetry(m));

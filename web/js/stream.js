@@ -31,6 +31,7 @@ export class Stream {
   handle(msg) {
     if (!msg || typeof msg !== 'object') return;
     this.received++;
+    if (msg.type === 'subscribed') this.subscribedHz = msg.telemetry_hz;
     if (typeof msg.seq === 'number') {
       if (this.lastSeq >= 0 && msg.seq <= this.lastSeq && msg.type !== 'hello') this.seqGaps++;
       this.lastSeq = msg.seq;
