@@ -50,6 +50,12 @@ test('PID + LQG2 design: checks and Hankel singular values; activation after con
   assert.ok(r.hsv >= 6, `Hankel singular values shown: ${r.hsv}`);
   assert.match(r.text, /zone/);
   assert.match(r.text, /designed-for plant/, 'the zone says which plant it was computed on');
+  // the design's margin and sensitivity tables name the channels, not 0, 1: the designed-for plant is one
+  // plane (sensors [AMB 1, AMB 2], x and y alike), so two rows each
+  const names = await page.evaluate(() => [...document.querySelectorAll('#ctl-checks td.channel-name')].map((td) => td.textContent));
+  console.log(`design check channels: ${names.join(', ')}`);
+  assert.deepEqual(names, ['AMB 1', 'AMB 2', 'AMB 1', 'AMB 2'], 'margins and sensitivity rows per AMB of the plane');
+  assert.match(r.text, /one plane: x and y alike/);
   await shot(page, 'controllers-lqg2-checks');
   await activate();
   await page.waitForSelector('#ctl-activated:not([hidden]), #ctl-refusal:not([hidden])', { timeout: 30000 });

@@ -41,6 +41,9 @@ test('an FRF campaign from the form shows the Bode matrix (measured + nominal)',
     throw new Error(`${e.message}${(await openapiMentions(daemon, 'frf')) ? '' : ' (GET /api/v1/openapi.json does not mention "frf" either)'}`);
   }
   await page.waitForFunction(() => Number(document.getElementById('bode').dataset.cells) === 16, null, { timeout: 20000 });
+  const hdrs = await page.evaluate(() => [...document.querySelectorAll('#bode .hdr')].map((h) => h.textContent));
+  assert.deepEqual(hdrs, ['input AMB 1 x', 'input AMB 1 y', 'input AMB 2 x', 'input AMB 2 y',
+    'output AMB 1 x', 'output AMB 1 y', 'output AMB 2 x', 'output AMB 2 y'], `FRF matrix headers: ${hdrs}`);
   const s = await bodeState();
   console.log(`FRF run #${s.frf}: ${s.cells} cells, ${s.points} frequencies, curves ${s.curves}`);
   assert.equal(s.points, 16);

@@ -12,6 +12,7 @@
 // sits next to an unstable loop.
 
 import { fmt, el } from './api.js';
+import { channelName } from './plots.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -62,7 +63,7 @@ export function channelTable(channels, { unstable = false } = {}) {
     el('thead', {}, el('tr', {}, ...['channel', 'zone', 'sensitivity peak', 'at Hz', 'delay margin ms', 'phase margin °', 'gain margin', 'at rpm']
       .map((t) => el('th', { text: t })))),
     el('tbody', {}, ...channels.map((c, i) => el('tr', { dataset: { channel: c.name ?? String(i) } },
-      el('td', { class: 'channel-name', text: c.name ?? `channel ${i}` }),
+      el('td', { class: 'channel-name', text: c.name ?? channelName(i) }),
       el('td', {}, zoneBadge(c.zone, { unstable })),
       el('td', { class: 'num', text: fmt(c.sensitivity_peak, 3) }),
       el('td', { class: 'num', text: fmt(c.sensitivity_freq_hz, 4) }),

@@ -8,7 +8,7 @@
 
 import { api, fmt, fmtTime, el, status, ApiError } from './api.js';
 import { isUnstable, zoneBadge, poleText, acceptedBox, refusalBox, askOverrideReason, channelTable } from './activation.js';
-import { makePlot, logSafe, logAxisValues, logRange } from './plots.js';
+import { makePlot, logSafe, logAxisValues, logRange, channelName } from './plots.js';
 import { startRun, watchRun } from './runs.js';
 
 const $ = (id) => document.getElementById(id);
@@ -148,16 +148,16 @@ export class ControllersPanel {
           el('p', { class: 'small', text: poles.slice(0, 12).map((p) => poleText(p)).join(', ') + (poles.length > 12 ? ' …' : '') }));
       }
       if (Array.isArray(checks.margins)) {
-        parts.push(el('h3', { text: 'Margins per channel (designed-for plant)' }), el('table', { class: 'compact' },
+        parts.push(el('h3', { text: `Margins per channel (designed-for plant${checks.margins.length === 2 ? ', one plane: x and y alike' : ''})` }), el('table', { class: 'compact' },
           el('thead', {}, el('tr', {}, ...['channel', 'gain margin', 'lower GM', 'phase margin °', 'delay margin ms'].map((t) => el('th', { text: t })))),
-          el('tbody', {}, ...checks.margins.map((m, i) => el('tr', {}, el('td', { text: m.channel ?? i }),
+          el('tbody', {}, ...checks.margins.map((m, i) => el('tr', {}, el('td', { class: 'channel-name', text: channelName(m.channel ?? i, checks.margins.length) }),
             el('td', { class: 'num', text: fmt(m.gain_margin, 3) }), el('td', { class: 'num', text: fmt(m.gain_margin_lower, 3) }),
             el('td', { class: 'num', text: fmt(m.phase_margin_deg, 3) }), el('td', { class: 'num', text: fmt(m.delay_margin_s * 1000, 3) }))))));
       }
       if (Array.isArray(checks.sensitivity)) {
-        parts.push(el('h3', { text: 'Sensitivity peaks, ISO 14839-3 (designed-for plant)' }), el('table', { class: 'compact' },
+        parts.push(el('h3', { text: `Sensitivity peaks, ISO 14839-3 (designed-for plant${checks.sensitivity.length === 2 ? ', one plane: x and y alike' : ''})` }), el('table', { class: 'compact' },
           el('thead', {}, el('tr', {}, ...['channel', 'peak', 'at Hz', 'zone'].map((t) => el('th', { text: t })))),
-          el('tbody', {}, ...checks.sensitivity.map((s, i) => el('tr', {}, el('td', { text: s.channel ?? i }), el('td', { class: 'num', text: fmt(s.peak, 3) }),
+          el('tbody', {}, ...checks.sensitivity.map((s, i) => el('tr', {}, el('td', { class: 'channel-name', text: channelName(s.channel ?? i, checks.sensitivity.length) }), el('td', { class: 'num', text: fmt(s.peak, 3) }),
             el('td', { class: 'num', text: fmt(s.freq_hz, 4) }), el('td', {}, zoneBadge(s.zone, { unstable })))))));
       }
       box.dataset.stable = String(!unstable);

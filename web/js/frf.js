@@ -1,14 +1,14 @@
 // FRF: start a campaign (kind "frf"), watch it, and show the open-loop FRF matrix as the paper's Fig. 5
-// (rows: outputs A x, A y, B x, B y; columns: inputs in the same order) with the measured, the nominal-model
+// (rows: outputs AMB 1 x, AMB 1 y, AMB 2 x, AMB 2 y; columns: inputs in the same order) with the measured, the nominal-model
 // and, after a "validation" run on it, the validated-model curves overlaid (Fig. 7). Log frequency axis,
 // log magnitude; phase in degrees.
 
 import { fmt, el } from './api.js';
-import { makePlot, destroyPlot, logSafe, logAxisValues, logRange } from './plots.js';
+import { makePlot, destroyPlot, logSafe, logAxisValues, logRange, CHANNELS } from './plots.js';
 import { startRun, watchRun, runResult, listRuns } from './runs.js';
 
 const $ = (id) => document.getElementById(id);
-const CH = ['A x', 'A y', 'B x', 'B y'];
+const CH = CHANNELS;  // the loop's order [A x, A y, B x, B y]
 const CURVES = [
   // measured wide and pale underneath, the models thin on top: where they agree all three stay visible
   { key: 'measured', label: 'measured', color: 'rgba(29,35,43,0.45)', width: 3 },

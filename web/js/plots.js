@@ -11,6 +11,21 @@ export const PLANES = [
   { key: 'amb2', label: 'AMB 2 (mass 3)', short: 'AMB 2', color: '#1a7f37' },
 ];
 
+/** The loop's channels in its order [A x, A y, B x, B y], as the lab names them. */
+export const CHANNELS = ['AMB 1 x', 'AMB 1 y', 'AMB 2 x', 'AMB 2 y'];
+
+/**
+ * A channel index (0, 1, ...) as the lab names it; a name the daemon already gave is kept. Of `n` = 4 (the
+ * loop): "AMB 1 x", "AMB 1 y", "AMB 2 x", "AMB 2 y". Of `n` = 2 (a design's one-plane model, sensors
+ * [AMB 1, AMB 2] of a plane, x and y alike): "AMB 1", "AMB 2".
+ */
+export function channelName(c, n = 4) {
+  const i = typeof c === 'number' ? c : (typeof c === 'string' && /^\d+$/.test(c) ? Number(c) : NaN);
+  if (!Number.isInteger(i) || i < 0) return c === undefined || c === null ? '-' : String(c);
+  if (n === 2) return `AMB ${i + 1}`;
+  return CHANNELS[i] || `AMB ${Math.floor(i / 2) + 1} ${i % 2 ? 'y' : 'x'}`;
+}
+
 const observed = new Map();  // container -> uPlot
 const ro = new ResizeObserver((entries) => {
   for (const e of entries) {
