@@ -9,8 +9,15 @@ namespace amb::daemon {
 using nlohmann::json;
 
 void fold_sample(TelemetrySample& acc, const TelemetrySample& s) noexcept {
-  for (std::size_t i = 0; i < acc.monitored_m.size(); ++i)
-    if (std::abs(s.monitored_m[i]) > std::abs(acc.monitored_m[i])) acc.monitored_m[i] = s.monitored_m[i];
+  // per plane the whole (x, y) of largest radius: x and y of one instant, so an orbit stays on itself
+  for (std::size_t i = 0; i + 1 < acc.monitored_m.size(); i += 2) {
+    const double r2 = s.monitored_m[i] * s.monitored_m[i] + s.monitored_m[i + 1] * s.monitored_m[i + 1];
+    const double a2 = acc.monitored_m[i] * acc.monitored_m[i] + acc.monitored_m[i + 1] * acc.monitored_m[i + 1];
+    if (r2 > a2) {
+      acc.monitored_m[i] = s.monitored_m[i];
+      acc.monitored_m[i + 1] = s.monitored_m[i + 1];
+    }
+  }
   for (std::size_t i = 0; i < acc.current_A.size(); ++i)
     if (std::abs(s.current_A[i]) > std::abs(acc.current_A[i])) acc.current_A[i] = s.current_A[i];
   acc.t_s = s.t_s;

@@ -5,9 +5,10 @@
 // frames) and hands the frames to publish_frames(). The hub first folds them
 // into 1 kHz base samples, then each subscriber's Decimator folds base
 // samples into buckets of its own rate (telemetry_hz). Folding keeps, per
-// channel, the value of largest magnitude in the bucket (DESIGN.md section 4:
-// min/max per bucket keeps peaks; one signed extreme per bucket is what an
-// orbit plot needs), and max of max is max, so two stages lose nothing.
+// plane, the (x, y) sample of largest radius in the bucket (peaks survive,
+// and x and y stay of one instant: per-channel extremes put an orbit's points
+// at the corners of its bounding box), per current channel the value of
+// largest magnitude; max of max is max, so two stages lose nothing.
 //
 // Subscribers are weak pointers (Beast chat-multi): publish copies the list
 // under the mutex and calls the sinks outside it, so a slow or dying session

@@ -37,6 +37,29 @@ TEST(Decimator, KeepsTheValueOfLargestMagnitudePerBucket) {
   EXPECT_DOUBLE_EQ(got, -7.0);  // the spike survives decimation with its sign
 }
 
+TEST(Decimator, KeepsWholeSamplesPerPlaneSoACircleStaysACircle) {
+  Decimator d;
+  d.set_rate(60.0);  // 16.7 ms buckets: most of a revolution at 50 Hz
+  TelemetrySample out;
+  int closed = 0;
+  const double r = 20e-6;
+  for (int k = 0; k <= 10000; ++k) {  // 1 s at 10 kHz of a 50 Hz circular orbit of radius 20 um at every plane
+    TelemetrySample s;
+    s.t_s = k * 1e-4;
+    const double w = 2 * 3.141592653589793 * 50 * s.t_s;
+    for (std::size_t p = 0; p < 3; ++p) {
+      s.monitored_m[2 * p] = r * std::cos(w + p);
+      s.monitored_m[2 * p + 1] = r * std::sin(w + p);
+    }
+    s.frames = 1;
+    if (!d.add(s, out)) continue;
+    ++closed;
+    for (std::size_t p = 0; p < 3; ++p)  // on the circle, not at a corner of its square (radius r sqrt 2)
+      EXPECT_NEAR(std::hypot(out.monitored_m[2 * p], out.monitored_m[2 * p + 1]), r, 1e-12) << "plane " << p;
+  }
+  EXPECT_GE(closed, 59);
+}
+
 class CountingSink final : public StreamSink {
  public:
   void on_telemetry(const TelemetrySample& s) override {
