@@ -213,21 +213,17 @@ ReductionWork reduction_work(const char* routine, const Mat& A, const Mat& B, co
 ReductionOutput reduce_impl(const char* routine, bool spa, Time time, const Mat& A, const Mat& B,
                             const Mat& C, const Mat& D, int order, bool equilibrate) {
   ReductionWork w = reduction_work(routine, A, B, C, D, order);
-  const int n = w.n, m = w.m, p = w.p, lda = w.lda, ldb = w.ldb, ldc = w.ldc, ldd = w.ldd, ldwork = w.ldwork;
-  Mat &a = w.a, &b = w.b, &c = w.c, &d = w.d;
-  Vec& hsv = w.hsv;
-  std::vector<double>& dwork = w.dwork;
-  std::vector<int>& iwork = w.iwork;
+  const int n = w.n, m = w.m, p = w.p;
   int nr = order, iwarn = 0, info = 0;
   const double tol1 = 0.0, tol2 = 0.0;
   const char dico = dico_of(time), job = 'B', equil = equilibrate ? 'S' : 'N', ordsel = 'F';
   if (spa) {
-    ab09bd_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, a.data(), &lda, b.data(), &ldb,
-            c.data(), &ldc, d.data(), &ldd, hsv.data(), &tol1, &tol2, iwork.data(), dwork.data(),
-            &ldwork, &iwarn, &info, k1, k1, k1, k1);
+    ab09bd_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, w.a.data(), &w.lda, w.b.data(), &w.ldb,
+            w.c.data(), &w.ldc, w.d.data(), &w.ldd, w.hsv.data(), &tol1, &tol2, w.iwork.data(), w.dwork.data(),
+            &w.ldwork, &iwarn, &info, k1, k1, k1, k1);
   } else {
-    ab09ad_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, a.data(), &lda, b.data(), &ldb,
-            c.data(), &ldc, hsv.data(), &tol1, iwork.data(), dwork.data(), &ldwork, &iwarn, &info,
+    ab09ad_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, w.a.data(), &w.lda, w.b.data(), &w.ldb,
+            w.c.data(), &w.ldc, w.hsv.data(), &tol1, w.iwork.data(), w.dwork.data(), &w.ldwork, &iwarn, &info,
             k1, k1, k1, k1);
   }
   check_illegal(routine, info);
@@ -244,11 +240,11 @@ ReductionOutput reduce_impl(const char* routine, bool spa, Time time, const Mat&
   ReductionOutput out;
   out.order = nr;
   out.order_limited = iwarn == 1;
-  out.A = a.topLeftCorner(nr, nr);
-  out.B = b.topLeftCorner(nr, m);
-  out.C = c.topLeftCorner(p, nr);
-  out.D = spa ? Mat(d.topLeftCorner(p, m)) : D;
-  out.hsv = hsv.head(n);
+  out.A = w.a.topLeftCorner(nr, nr);
+  out.B = w.b.topLeftCorner(nr, m);
+  out.C = w.c.topLeftCorner(p, nr);
+  out.D = spa ? Mat(w.d.topLeftCorner(p, m)) : D;
+  out.hsv = w.hsv.head(n);
   return out;
 }
 
@@ -257,21 +253,17 @@ ReductionOutput reduce_additive_impl(const char* routine, bool spa, Time time, c
                                      const Mat& B, const Mat& C, const Mat& D, int order,
                                      bool equilibrate) {
   ReductionWork w = reduction_work(routine, A, B, C, D, order);
-  const int n = w.n, m = w.m, p = w.p, lda = w.lda, ldb = w.ldb, ldc = w.ldc, ldd = w.ldd, ldwork = w.ldwork;
-  Mat &a = w.a, &b = w.b, &c = w.c, &d = w.d;
-  Vec& hsv = w.hsv;
-  std::vector<double>& dwork = w.dwork;
-  std::vector<int>& iwork = w.iwork;
+  const int n = w.n, m = w.m, p = w.p;
   int nr = order, ns = 0, iwarn = 0, info = 0;
   const double alpha = 0.0, tol1 = 0.0, tol2 = 0.0;
   const char dico = dico_of(time), job = 'B', equil = equilibrate ? 'S' : 'N', ordsel = 'F';
   if (spa) {
-    ab09nd_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, &alpha, a.data(), &lda, b.data(),
-            &ldb, c.data(), &ldc, d.data(), &ldd, &ns, hsv.data(), &tol1, &tol2, iwork.data(),
-            dwork.data(), &ldwork, &iwarn, &info, k1, k1, k1, k1);
+    ab09nd_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, &alpha, w.a.data(), &w.lda, w.b.data(),
+            &w.ldb, w.c.data(), &w.ldc, w.d.data(), &w.ldd, &ns, w.hsv.data(), &tol1, &tol2, w.iwork.data(),
+            w.dwork.data(), &w.ldwork, &iwarn, &info, k1, k1, k1, k1);
   } else {
-    ab09md_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, &alpha, a.data(), &lda, b.data(),
-            &ldb, c.data(), &ldc, &ns, hsv.data(), &tol1, iwork.data(), dwork.data(), &ldwork,
+    ab09md_(&dico, &job, &equil, &ordsel, &n, &m, &p, &nr, &alpha, w.a.data(), &w.lda, w.b.data(),
+            &w.ldb, w.c.data(), &w.ldc, &ns, w.hsv.data(), &tol1, w.iwork.data(), w.dwork.data(), &w.ldwork,
             &iwarn, &info, k1, k1, k1, k1);
   }
   check_illegal(routine, info);
@@ -291,11 +283,11 @@ ReductionOutput reduce_additive_impl(const char* routine, bool spa, Time time, c
   out.order_raised = iwarn == 2;
   out.stable_order = ns;
   out.unstable_order = n - ns;
-  out.A = a.topLeftCorner(nr, nr);
-  out.B = b.topLeftCorner(nr, m);
-  out.C = c.topLeftCorner(p, nr);
-  out.D = spa ? Mat(d.topLeftCorner(p, m)) : D;
-  out.hsv = hsv.head(ns);
+  out.A = w.a.topLeftCorner(nr, nr);
+  out.B = w.b.topLeftCorner(nr, m);
+  out.C = w.c.topLeftCorner(p, nr);
+  out.D = spa ? Mat(w.d.topLeftCorner(p, m)) : D;
+  out.hsv = w.hsv.head(ns);
   return out;
 }
 
