@@ -61,6 +61,24 @@ rotor::DigitalLoop loop_of(const json& req) {
   return l;
 }
 
+// One measurement filter section (schema: pid_axis.filters items).
+control::FilterSpec filter_of(const json& j) {
+  control::FilterSpec f;
+  f.type = j.at("type").get<std::string>() == "notch" ? control::FilterType::kNotch : control::FilterType::kLowPass;
+  f.frequency_hz = j.at("frequency_hz").get<double>();
+  f.damping = j.value("damping", f.type == control::FilterType::kNotch ? 0.1 : 0.7071067811865476);
+  f.depth_db = j.value("depth_db", 40.0);
+  return f;
+}
+
+json filter_json(const control::FilterSpec& f) {
+  json j = {{"type", f.type == control::FilterType::kNotch ? "notch" : "lowpass"},
+            {"frequency_hz", f.frequency_hz},
+            {"damping", f.damping}};
+  if (f.type == control::FilterType::kNotch) j["depth_db"] = f.depth_db;
+  return j;
+}
+
 std::vector<PidAxis> pid_of(const json& j, double ts, const std::string& field, size_t n_amb) {
   std::vector<PidAxis> out;
   for (size_t i = 0; i < j.size(); ++i) {
@@ -73,6 +91,8 @@ std::vector<PidAxis> pid_of(const json& j, double ts, const std::string& field, 
     p.ts_s = ts;
     // Tustin derivative filter, as the RT PID runs it (rig_command maps it).
     p.derivative = DerivativeDiscretization::kTustin;
+    if (j[i].contains("filters"))
+      for (const auto& f : j[i].at("filters")) p.filters.push_back(filter_of(f));
     try {
       validate(p);
     } catch (const ConfigError& e) {
@@ -88,9 +108,15 @@ std::vector<PidAxis> pid_of(const json& j, double ts, const std::string& field, 
 
 json pid_json(const std::vector<PidAxis>& pid) {
   json a = json::array();
-  for (const auto& p : pid)
-    a.push_back({{"kp", p.kp}, {"ki", p.ki}, {"kd", p.kd}, {"derivative_cutoff_hz", p.derivative_cutoff_hz},
-                 {"output_limit", p.output_limit}});
+  for (const auto& p : pid) {
+    json e = {{"kp", p.kp}, {"ki", p.ki}, {"kd", p.kd}, {"derivative_cutoff_hz", p.derivative_cutoff_hz},
+              {"output_limit", p.output_limit}};
+    if (!p.filters.empty()) {
+      e["filters"] = json::array();
+      for (const auto& f : p.filters) e["filters"].push_back(filter_json(f));
+    }
+    a.push_back(std::move(e));
+  }
   return a;
 }
 

@@ -41,6 +41,36 @@ void validate(const PidAxis& p, const std::string& pre) {
   if (p.derivative == DerivativeDiscretization::kTustin && p.derivative_cutoff_hz * kPi * p.ts_s >= 1.0) {
     throw ConfigError(field(pre, "/derivative_cutoff_hz"), "must be below 1/(pi ts) for the Tustin derivative filter");
   }
+  if (p.filters.size() > static_cast<size_t>(control::kMaxFilters))
+    throw ConfigError(field(pre, "/filters"), "at most " + std::to_string(control::kMaxFilters) + " filter sections");
+  for (size_t j = 0; j < p.filters.size(); ++j)
+    control::validate_filter(p.filters[j], p.ts_s, field(pre, "/filters/") + std::to_string(j));
+}
+
+DiscreteStateSpace filter_realization(const PidAxis& p) {
+  validate(p);
+  DiscreteStateSpace f;
+  f.ts_s = p.ts_s;
+  f.A = Mat::Zero(0, 0);
+  f.B = Mat::Zero(0, 1);
+  f.C = Mat::Zero(1, 0);
+  f.D = Mat::Identity(1, 1);
+  for (const auto& spec : p.filters) {
+    // The RT section (rt/control/biquad.hpp) with states (s1, s2):
+    // y = b0 x + s1, s1' = (b1 - a1 b0) x - a1 s1 + s2, s2' = (b2 - a2 b0) x - a2 s1.
+    const control::Biquad b = control::make_biquad(spec, p.ts_s, "");
+    DiscreteStateSpace s;
+    s.ts_s = p.ts_s;
+    s.A = Mat(2, 2);
+    s.A << -b.a1, 1.0, -b.a2, 0.0;
+    s.B = Mat(2, 1);
+    s.B << b.b1 - b.a1 * b.b0, b.b2 - b.a2 * b.b0;
+    s.C = Mat(1, 2);
+    s.C << 1.0, 0.0;
+    s.D = Mat::Constant(1, 1, b.b0);
+    f = series(f, s);
+  }
+  return f;
 }
 
 DiscreteStateSpace pid_realization(const PidAxis& p) {
@@ -81,7 +111,7 @@ DiscreteStateSpace pid_realization(const PidAxis& p) {
     s.D(0, 0) += p.kd * beta;
     ++k;
   }
-  return s;
+  return p.filters.empty() ? s : series(filter_realization(p), s);
 }
 
 DiscreteStateSpace pid_realization(const std::vector<PidAxis>& axes) {

@@ -21,13 +21,18 @@
 // controller in amb::design (see checks.hpp). The output limit and any
 // anti-windup are nonlinear and NOT part of the LTI realization; it is only
 // valid while the output stays inside +-output_limit.
-// States (in this order, omitted when the gain is zero): integrator state
-// I[k-1], derivative state xd[k] = alpha d[k-1] - beta e[k-1].
+// Measurement filters (notch, second-order low-pass; rt/control/biquad.hpp)
+// act on e before the PID, in list order, each a direct-form-II-transposed
+// section with the RT filter's coefficients: u = PID(F_n(...F_1(e))). With r
+// = 0 filtering e = -y equals the RT PID's filtering of y (linear, DC gain 1).
+// States (in this order, omitted when absent): the filter sections' (s1, s2),
+// integrator state I[k-1], derivative state xd[k] = alpha d[k-1] - beta e[k-1].
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "rt/control/biquad.hpp"
 #include "rt/core/types.hpp"
 
 namespace amb::design {
@@ -44,15 +49,20 @@ struct PidAxis {
   double output_limit = 1;             ///< |u| <= output_limit (not in the LTI model)
   double ts_s = 1e-4;                  ///< sample time [s]
   DerivativeDiscretization derivative = DerivativeDiscretization::kTustin;
+  std::vector<control::FilterSpec> filters;  ///< on e before the PID, at most control::kMaxFilters
 };
 
 /// Throws ConfigError(prefix + "/kp" | "/ki" | "/kd" | "/derivative_cutoff_hz" |
 /// "/output_limit" | "/ts_s") for non-finite values, ts_s <= 0, cutoff <= 0,
-/// output_limit <= 0, or (Tustin) cutoff >= Nyquist.
+/// output_limit <= 0, or (Tustin) cutoff >= Nyquist; and
+/// prefix + "/filters[/<j>/<field>]" for a filter the RT PID could not run.
 void validate(const PidAxis& pid, const std::string& field_prefix = "");
 
-/// SISO realization e -> u of one axis (0 to 2 states, see header comment).
+/// SISO realization e -> u of one axis (see header comment for the states).
 DiscreteStateSpace pid_realization(const PidAxis& pid);
+
+/// The filter sections alone, e -> e_f (identity without filters).
+DiscreteStateSpace filter_realization(const PidAxis& pid);
 
 /// Diagonal MIMO realization: axis i maps e_i -> u_i. All axes must share ts_s
 /// (ConfigError("/<i>/ts_s") otherwise); fields are prefixed "/<i>".

@@ -17,6 +17,8 @@
 //    integral holds the static load (gravity, magnetic pull) and is NOT reset,
 //    and the derivative sees no step in y[k]-y[k-1], so there is no derivative
 //    kick. The carried I is clipped to the new controller's limits.
+//  - The PID's measurement filters (biquad.hpp) keep their states when the new
+//    PID has the same filters, and restart from steady state otherwise.
 //  - The new state-space part starts from x = 0.
 //  Consequently the first command of the new controller is precisely its own
 //  step() from that state: u = sat(o + kp' e + I_old + ki' T e - kd' v' ) with
@@ -158,6 +160,14 @@ inline void carry_over(const Controller& from, Controller& to) noexcept {
   for (int i = 0; i < kAxes; ++i) {
     const auto k = static_cast<std::size_t>(i);
     PidAxisState s = from.state.parts.pid.axis[k];
+    // Measurement filters: their states carry over only to the same filters;
+    // other filters start from steady state at the next sample (no transient).
+    const PidAxisParams& pf = from.params.parts.pid.axis[k];
+    const PidAxisParams& pt = to.params.parts.pid.axis[k];
+    bool same_filters = pf.n_filters == pt.n_filters;
+    for (int j = 0; same_filters && j < pt.n_filters; ++j)
+      same_filters = pf.filter[static_cast<std::size_t>(j)] == pt.filter[static_cast<std::size_t>(j)];
+    if (!same_filters) s.filter_primed = false;
     s.integral_A = std::fmin(std::fmax(s.integral_A, to.params.parts.limits.u_min_A[i]),
                              to.params.parts.limits.u_max_A[i]);
     to.state.parts.pid.axis[k] = s;

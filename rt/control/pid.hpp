@@ -9,6 +9,11 @@
 // Per axis, with e[k] = r - y[k] (r = setpoint_m, y = measured displacement, m),
 // sample time T (s), output u in A:
 //
+//   filters        optional second-order sections (notch, low-pass; see
+//                  biquad.hpp) on the measurement, in list order; y below is
+//                  the filtered measurement. They are primed to their steady
+//                  state on the first sample, so switching one in makes no
+//                  transient.
 //   proportional   p[k] = kp e[k]
 //   derivative     derivative on the measurement (no kick when r changes),
 //                  filtered by a first-order low pass tau = 1 / (2 pi f_c),
@@ -44,6 +49,7 @@
 #include <cmath>
 #include <string>
 
+#include "rt/control/biquad.hpp"
 #include "rt/control/step_status.hpp"
 #include "rt/core/error.hpp"
 #include "rt/core/types.hpp"
@@ -64,6 +70,8 @@ struct PidAxisConfig {
   double u_min_A = -1.0;           ///< output limits, u_min < u_max
   double u_max_A = 1.0;
   bool tustin_derivative = false;  ///< derivative filter by Tustin (else backward Euler)
+  std::array<FilterSpec, kMaxFilters> filters{};  ///< measurement filters, the first n_filters used
+  int n_filters = 0;
 };
 
 struct PidConfig {
@@ -77,6 +85,8 @@ struct PidAxisParams {
   double rate_a = 0.0, rate_b = 0.0;       ///< derivative filter a, b (see header)
   double setpoint_m = 0.0;
   double u_min_A = 0.0, u_max_A = 0.0;
+  std::array<Biquad, kMaxFilters> filter{};  ///< measurement filters, the first n_filters run
+  int n_filters = 0;
 };
 
 struct PidParams {
@@ -91,6 +101,8 @@ struct PidAxisState {
   double rate_m_s = 0.0;       ///< filtered dy/dt, v[k-1]
   double y_prev_m = 0.0;       ///< y[k-1]
   bool primed = false;         ///< false until the first sample has been seen
+  std::array<BiquadState, kMaxFilters> filter{};  ///< measurement filter sections
+  bool filter_primed = false;  ///< false until the filters have been set to steady state
 };
 
 struct PidState {
@@ -136,6 +148,12 @@ inline PidParams make_pid_params(const PidConfig& cfg) {
     a.setpoint_m = c.setpoint_m;
     a.u_min_A = c.u_min_A;
     a.u_max_A = c.u_max_A;
+    if (c.n_filters < 0 || c.n_filters > kMaxFilters)
+      throw ConfigError(at + "filters", "at most " + std::to_string(kMaxFilters) + " filter sections");
+    a.n_filters = c.n_filters;
+    for (int j = 0; j < c.n_filters; ++j)
+      a.filter[static_cast<std::size_t>(j)] =
+          make_biquad(c.filters[static_cast<std::size_t>(j)], cfg.ts_s, at + "filters/" + std::to_string(j));
   }
   return p;
 }
@@ -146,6 +164,14 @@ inline PidParams make_pid_params(const PidConfig& cfg) {
 /// Precondition: y finite (checked by the callers).
 inline bool pid_axis_step(const PidAxisParams& p, PidAxisState& s, double y_m, double offset_A, double u_min_A,
                           double u_max_A, double& u_A) noexcept {
+  if (!s.filter_primed) {
+    double x = y_m;
+    for (int j = 0; j < p.n_filters; ++j)
+      x = biquad_prime(p.filter[static_cast<std::size_t>(j)], s.filter[static_cast<std::size_t>(j)], x);
+    s.filter_primed = true;
+  }
+  for (int j = 0; j < p.n_filters; ++j)
+    y_m = biquad_step(p.filter[static_cast<std::size_t>(j)], s.filter[static_cast<std::size_t>(j)], y_m);
   if (!s.primed) {
     s.y_prev_m = y_m;
     s.rate_m_s = 0.0;

@@ -62,6 +62,11 @@ control::PidConfig rt_pid(const std::vector<PidAxis>& pid, double ts) {
     a.u_min_A = -p.output_limit;
     a.u_max_A = p.output_limit;
     a.tustin_derivative = p.derivative == DerivativeDiscretization::kTustin;
+    if (p.filters.size() > a.filters.size())
+      throw ConfigError("/controller/pid/" + std::to_string(axis / 2) + "/filters",
+                        "at most " + std::to_string(control::kMaxFilters) + " filter sections");
+    a.n_filters = static_cast<int>(p.filters.size());
+    for (size_t j = 0; j < p.filters.size(); ++j) a.filters[j] = p.filters[j];
   }
   return c;
 }

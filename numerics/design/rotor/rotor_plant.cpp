@@ -88,7 +88,22 @@ StateSpace pid_continuous(const PidAxis& p) {
   ss.C = Mat(1, 2);
   ss.C << p.ki, -p.kd * wf * wf;
   ss.D = Mat::Constant(1, 1, p.kp + p.kd * wf);
-  return ss;
+  // The measurement filters' continuous prototypes before it (controllable
+  // canonical form of (n2 s^2 + n1 s + n0) / (s^2 + d1 s + d0)).
+  StateSpace f = static_gain(Mat::Identity(1, 1));
+  for (const auto& spec : p.filters) {
+    const control::ContinuousBiquad c = control::continuous_biquad(spec);
+    StateSpace b;
+    b.A = Mat(2, 2);
+    b.A << 0.0, 1.0, -c.d0, -c.d1;
+    b.B = Mat(2, 1);
+    b.B << 0.0, 1.0;
+    b.C = Mat(1, 2);
+    b.C << c.n0 - c.n2 * c.d0, c.n1 - c.n2 * c.d1;
+    b.D = Mat::Constant(1, 1, c.n2);
+    f = series(f, b);
+  }
+  return p.filters.empty() ? ss : series(f, ss);
 }
 
 StateSpace pid_continuous(const std::vector<PidAxis>& axes) {
@@ -256,7 +271,12 @@ namespace {
 // The PID of design::PidAxis at s (continuous, as pid_continuous).
 cdouble pid_at(const PidAxis& p, cdouble s) {
   const double wf = kTwoPi * p.derivative_cutoff_hz;
-  return p.kp + p.ki / s + p.kd * s * wf / (s + wf);
+  cdouble filters = 1.0;
+  for (const auto& spec : p.filters) {
+    const control::ContinuousBiquad c = control::continuous_biquad(spec);
+    filters *= (c.n2 * s * s + c.n1 * s + c.n0) / (s * s + c.d1 * s + c.d0);
+  }
+  return filters * (p.kp + p.ki / s + p.kd * s * wf / (s + wf));
 }
 
 cdouble lag_at(double bandwidth_hz, cdouble s) { return kTwoPi * bandwidth_hz / (s + kTwoPi * bandwidth_hz); }

@@ -20,9 +20,10 @@ namespace {
 // Simulate the design realization y -> v and compare with the RT PID's u = -v
 // on a random sequence inside the output limits. 1e-12 A: the same
 // recursion in a different algebraic arrangement (double round-off only).
-void compare(design::DerivativeDiscretization kind) {
+void compare(design::DerivativeDiscretization kind, const std::vector<control::FilterSpec>& filters = {}) {
   design::PidAxis d = design::rotor::paper_rig_pid().front();
   d.derivative = kind;
+  d.filters = filters;
   d.output_limit = 1e3;  // the LTI model has no limit
   const auto ss = design::pid_realization(d);
   design::rotor::Controller f;
@@ -51,6 +52,22 @@ void compare(design::DerivativeDiscretization kind) {
 
 TEST(RigCommand, RtPidRunsTheDesignedPidTustin) { compare(design::DerivativeDiscretization::kTustin); }
 TEST(RigCommand, RtPidRunsTheDesignedPidBackwardEuler) { compare(design::DerivativeDiscretization::kBackwardEuler); }
+
+// With measurement filters (a notch at the 1st bending mode and a
+// second-order low-pass): the design realization's filter states run the
+// RT section's recursion (numerics/design/pid.hpp), so the same 1e-12 A.
+TEST(RigCommand, RtPidRunsTheDesignedPidWithNotchAndLowPass) {
+  control::FilterSpec notch;
+  notch.type = control::FilterType::kNotch;
+  notch.frequency_hz = 49.0;
+  notch.damping = 0.15;
+  notch.depth_db = 20.0;
+  control::FilterSpec lp;
+  lp.type = control::FilterType::kLowPass;
+  lp.frequency_hz = 1200.0;
+  lp.damping = 0.6;
+  compare(design::DerivativeDiscretization::kTustin, {notch, lp});
+}
 
 // The state-space part too: the RT parallel controller built from a PID +
 // LQG1 controller file against the design's LTI model of the same file

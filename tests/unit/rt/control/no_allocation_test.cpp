@@ -93,6 +93,28 @@ TEST(NoAllocation, PidStep) {
   EXPECT_TRUE(acc.allFinite());
 }
 
+TEST(NoAllocation, PidStepWithMeasurementFilters) {
+  PidConfig cfg = pid_cfg();
+  for (auto& a : cfg.axis) {
+    a.n_filters = kMaxFilters;
+    for (auto& f : a.filters) f.frequency_hz = 80.0;  // notches (the default type)
+    a.filters[3].type = FilterType::kLowPass;
+    a.filters[3].frequency_hz = 1500.0;
+  }
+  const PidParams p = make_pid_params(cfg);
+  PidState s;
+  AxisVector u, acc = AxisVector::Zero();
+  test::AllocationCounter counter;
+  test::EigenNoMallocScope no_malloc;
+  for (int k = 0; k < kTicks; ++k) {
+    pid_step(p, s, measurement(k), u);
+    acc += u;
+  }
+  EXPECT_EQ(counter.allocations(), 0u);
+  EXPECT_EQ(counter.deallocations(), 0u);
+  EXPECT_TRUE(acc.allFinite());
+}
+
 TEST(NoAllocation, StateSpaceStep6And24States) {
   for (int n : {6, kMaxStates}) {
     const StateSpaceParams p = make_state_space_params(random_ss(n));
