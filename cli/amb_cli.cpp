@@ -46,7 +46,14 @@ commands (model core):
 commands (controller design; request: schema/design_request.schema.json):
   design-pid  the PID controller file with its checks (--kp --ki --kd apply to every AMB)
   design-lqg  PID + parallel LQG (--lqg LQG1|LQG2, --reduced-order N), or an LQG for any stable
-              continuous plant (--plant FILE with q_mod, r, re in the request)
+              continuous plant (--plant FILE with q (n x n, plant coordinates) or q_mod, and r,
+              re, optionally qe, gn, include: ["gains", "controllers"] for K, L, X, P and the
+              continuous controllers; --reduced-order N, at most n)
+  reduce      with --system FILE (or "system" in the request): a continuous state space
+              {A, B, C, D} to --order N states by balanced
+              truncation or singular perturbation (--method truncation | singular-perturbation, DC
+              gain kept) or to a minimal realisation (--method minimal); an unstable part is kept
+              exactly. (Without a system, reduce is the rotor's plane model, above.)
   check       closed-loop poles, margins and ISO 14839-3 zone of --controller FILE on the rig
               plant (or on --plant FILE); exit status 5 when the loop is unstable
               (design-lqg: exit 5, with design.verdict.reason, when the reduced loop is unstable
@@ -187,6 +194,9 @@ void apply_option(const std::vector<std::string>& args, size_t& i, CommandLine& 
     over["operating_range_rpm"] = {number(p[0], a), number(p[1], a)};
   } else if (a == "--controller") over["controller"] = amb::codec::parse_json(read_file(value(), a));
   else if (a == "--plant") over["plant"] = amb::codec::parse_json(read_file(value(), a));
+  else if (a == "--system") over["system"] = amb::codec::parse_json(read_file(value(), a));
+  else if (a == "--order") over["order"] = static_cast<int>(number(value(), a));
+  else if (a == "--method") over["method"] = value();
   else if (a == "--lqg") over["lqg"]["preset"] = value();
   else if (a == "--reduced-order") over["lqg"]["reduced_order"] = static_cast<int>(number(value(), a));
   else if (a == "--delay-samples") over["loop"]["computation_delay_samples"] = number(value(), a);
@@ -306,6 +316,7 @@ int run(const std::vector<std::string>& args) {
   const std::string& cmd = cl.cmd;
   const json result = cl.campaign ? run_campaign(cmd, req, cl.progress)
                       : cmd == "rig" ? amb::codec::run_rig(req)
+                      : cmd == "reduce" && req.contains("system") ? amb::codec::run_design_command("reduce-system", req)
                       : cl.design    ? amb::codec::run_design_command(cmd, req)
                                      : amb::codec::run_model_command(cmd, req);
   write_result(cl, result);

@@ -32,7 +32,9 @@ stage 1: the PID must stay stable there in zone C or better. --lqg adds stage 4:
 with Table 2's weights (`amb design-lqg --lqg`), stable and zone C or better, their run-ups read at the
 PID's resonances (table3_at_rpm): LQG1 below 10 % of PID at the 1st resonance at every plane and growing
 at the AMB planes at the 2nd; LQG2 below 20 % at the 1st and 50 % at the AMB planes at the 2nd; the
-900 rpm response raised at two planes or more by each. Each candidate also records the damping ratio of
+900 rpm response raised at two planes or more by each. --notch adds a measurement notch to the PID on every
+axis (rt/control/biquad.hpp), its frequency (35-70 Hz, around the 1st bending), pole damping and depth free:
+the PID then leaves the 1st bending mode to the LQG, as the paper's PID does. Each candidate also records the damping ratio of
 the closed-loop critical speeds (the Campbell branch's zeta there).
 
 Usage: build/cli/amb must exist.
@@ -61,7 +63,8 @@ RANGES = {  # log-uniform unless noted
     "kd2_ratio": (0.7, 1.4),
 }
 MAX_OFFSET_M = 0.040
-OPTIONS = {"residual": False, "truth": False, "lqg": False}
+OPTIONS = {"residual": False, "truth": False, "lqg": False, "notch": False}
+NOTCH = {"notch_hz": (35.0, 70.0), "notch_zeta": (0.05, 0.6), "notch_db": (2.0, 30.0)}  # --notch, log-uniform
 DISK_ME_KG_M = 3e-6  # with --residual-unbalance; the response is linear in it, the criteria are ratios
 TRUTH = {"kx_scale": 1.12, "ki_scale": 0.93, "delay_samples": 1.5}
 
@@ -87,6 +90,10 @@ def draw(rng):
     c = {k: log_uniform(rng, *v) for k, v in RANGES.items()}
     c["offset1_m"] = rng.uniform(-MAX_OFFSET_M, MAX_OFFSET_M)
     c["offset2_m"] = rng.uniform(-MAX_OFFSET_M, MAX_OFFSET_M)
+    if OPTIONS["notch"]:
+        c["notch_hz"] = log_uniform(rng, *NOTCH["notch_hz"])
+        c["notch_zeta"] = log_uniform(rng, *NOTCH["notch_zeta"])
+        c["notch_db"] = log_uniform(rng, *NOTCH["notch_db"])
     if OPTIONS["residual"]:
         c["rho"] = log_uniform(rng, 0.2, 8.0)
         c["phase2_deg"] = rng.choice([0.0, 180.0])
@@ -142,6 +149,9 @@ def request_for(base_rotor, c):
     a1["sensor_position_m"] = a1["actuator_position_m"] + c["offset1_m"]
     a2["sensor_position_m"] = a2["actuator_position_m"] - c["offset2_m"]
     pid1 = {"kp": c["kp"], "ki": c["ki"], "kd": c["kd"], "derivative_cutoff_hz": c["cutoff_hz"], "output_limit": 2.0}
+    if "notch_hz" in c:  # --notch: the same measurement notch on every axis
+        pid1["filters"] = [{"type": "notch", "frequency_hz": c["notch_hz"], "damping": c["notch_zeta"],
+                            "depth_db": c["notch_db"]}]
     pid2 = dict(pid1, kp=c["kp"] * c["kp2_ratio"], kd=c["kd"] * c["kd2_ratio"])
     return {"rotor": rotor, "pid": [pid1, pid2]}
 
@@ -315,6 +325,9 @@ def perturb(rng, c):
     for k in ("offset1_m", "offset2_m"):
         n[k] = min(max(c[k] + rng.gauss(0.0, 0.003), -MAX_OFFSET_M), MAX_OFFSET_M)
     n["cutoff_hz"] = min(n["cutoff_hz"], 3100.0)  # Tustin needs it below 1 / (pi Ts) = 3183 Hz
+    for k in ("notch_hz", "notch_zeta", "notch_db"):
+        if k in c:
+            n[k] = min(max(c[k] * math.exp(rng.gauss(0.0, 0.10)), NOTCH[k][0] / 2), NOTCH[k][1] * 2)
     if "rho" in c:
         n["rho"] = min(max(c["rho"] * math.exp(rng.gauss(0.0, 0.15)), 0.05), 20.0)
         n["phase2_deg"] = c["phase2_deg"] + rng.gauss(0.0, 15.0)
@@ -341,8 +354,9 @@ def main():
     ap.add_argument("--residual-unbalance", action="store_true", help="the AMB rotors' residual unbalance too")
     ap.add_argument("--truth", action="store_true", help="stage 1 on the daemon's simulated truth too")
     ap.add_argument("--lqg", action="store_true", help="stage 4: LQG1 / LQG2 with Table 2's weights")
+    ap.add_argument("--notch", action="store_true", help="a measurement notch in the PID (frequency, damping, depth free)")
     args = ap.parse_args()
-    OPTIONS.update(residual=args.residual_unbalance, truth=args.truth, lqg=args.lqg)
+    OPTIONS.update(residual=args.residual_unbalance, truth=args.truth, lqg=args.lqg, notch=args.notch)
     base_rotor = json.loads(subprocess.run([AMB, "preset", "--preset", "paper-rig"], capture_output=True,
                                            text=True, check=True).stdout)
     rng = random.Random(args.seed)

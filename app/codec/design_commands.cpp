@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <set>
 
 #include "rt/core/error.hpp"
+#include "numerics/design/balance.hpp"
 #include "numerics/design/discretize.hpp"
 #include "numerics/design/interconnect.hpp"
 #include "numerics/design/lqg.hpp"
@@ -23,7 +25,7 @@ using nlohmann::json;
 using namespace amb::design;
 
 const std::vector<std::string>& design_command_names() {
-  static const std::vector<std::string> n = {"design-pid", "design-lqg", "check", "campbell-cl"};
+  static const std::vector<std::string> n = {"design-pid", "design-lqg", "check", "campbell-cl", "reduce-system"};
   return n;
 }
 
@@ -307,26 +309,77 @@ ControllerFile pid_file(const RotorCase& rc) {
 struct GenericLqgRequest {
   StateSpace plant;
   LqgSpec spec;
+  std::set<std::string> include;  ///< "gains", "controllers"
 };
 
 GenericLqgRequest generic_lqg_request(const json& req) {
-  GenericLqgRequest g{state_space_from_json(req.at("plant"), "/plant"), {}};
+  GenericLqgRequest g{state_space_from_json(req.at("plant"), "/plant"), {}, {}};
   LqgSpec& spec = g.spec;
+  const auto n = g.plant.A.rows();
   if (req.contains("q_mod"))
     for (size_t i = 0; i < req.at("q_mod").size(); ++i)
       spec.q_mod.push_back(matrix_from_json(req.at("q_mod")[i], "/q_mod/" + std::to_string(i)));
   if (req.contains("q_default")) spec.q_default = matrix_from_json(req.at("q_default"), "/q_default");
+  if (req.contains("q")) spec.q = matrix_from_json(req.at("q"), "/q");
+  if (!req.contains("q") && !req.contains("q_mod") && !req.contains("q_default"))
+    throw ConfigError("/q", "required with a plant: q (n x n, plant coordinates) or q_mod / q_default (modal blocks)");
   if (!req.contains("r")) throw ConfigError("/r", "required with a plant");
   if (!req.contains("re")) throw ConfigError("/re", "required with a plant");
   spec.r = matrix_from_json(req.at("r"), "/r");
   spec.re = matrix_from_json(req.at("re"), "/re");
+  if (req.contains("qe")) spec.qe = matrix_from_json(req.at("qe"), "/qe");
+  if (req.contains("gn")) spec.gn_plant = matrix_from_json(req.at("gn"), "/gn");
   spec.qe_scale = req.value("qe_scale", spec.qe_scale);
   spec.gn_scale = req.value("gn_scale", spec.gn_scale);
-  spec.reduced_order = req.value("reduced_order", 6);
+  // The lqg object is the rotor path's; of it only reduced_order (the CLI's
+  // --reduced-order) means the same here.
+  if (req.contains("lqg")) {
+    for (const auto& [k, v] : req.at("lqg").items())
+      if (k != "reduced_order")
+        throw ConfigError("/lqg/" + k, "is for rotor plants; with a plant give q or q_mod, r, re, qe, gn at the top level");
+    if (req.contains("reduced_order")) throw ConfigError("/lqg/reduced_order", "given twice (also /reduced_order)");
+  }
+  const json* order = req.contains("reduced_order") ? &req.at("reduced_order")
+                      : req.contains("lqg")         ? &req.at("lqg").at("reduced_order")
+                                                    : nullptr;
+  // Default 6 (the paper's), or no reduction for a plant of 6 states or fewer.
+  spec.reduced_order = order ? order->get<Eigen::Index>() : (n > 6 ? 6 : 0);
+  if (order && req.contains("lqg") && spec.reduced_order > n)
+    throw ConfigError("/lqg/reduced_order", "is " + std::to_string(spec.reduced_order) + ", above the plant's order n = " +
+                                                std::to_string(n));
   spec.ts_s = req.value("ts_s", 1e-4);
   if (req.value("reduction", std::string("singular-perturbation")) == "truncation")
     spec.reduction = ReductionMethod::kTruncation;
+  for (const auto& k : req.value("include", json::array())) g.include.insert(k.get<std::string>());
   return g;
+}
+
+json ss_json(const StateSpace& s) {
+  return {{"A", matrix_to_json(s.A)}, {"B", matrix_to_json(s.B)}, {"C", matrix_to_json(s.C)}, {"D", matrix_to_json(s.D)}};
+}
+
+// What `include` asks for: the gains and Riccati solutions, in the balanced
+// coordinates the design works in and in the plant's own (x = T chi), and the
+// continuous controllers.
+void generic_lqg_extras(const GenericLqgRequest& g, const LqgResult& r, json& design) {
+  const Mat& T = r.T_plant_balanced;
+  if (g.include.count("gains")) {
+    const Eigen::PartialPivLU<Mat> lu(T);
+    const Mat Tinv = lu.inverse();
+    design["gains"] = {
+        {"coordinates", "u = -K x_hat; x = T chi (plant x, balanced chi); X and P the regulator and estimator Riccati solutions"},
+        {"T", matrix_to_json(T)},
+        {"balanced", {{"K", matrix_to_json(r.K)}, {"L", matrix_to_json(r.L)}, {"X", matrix_to_json(r.X)}, {"P", matrix_to_json(r.P)}}},
+        {"plant", {{"K", matrix_to_json(Mat(r.K * Tinv))},
+                   {"L", matrix_to_json(Mat(T * r.L))},
+                   {"X", matrix_to_json(Mat(Tinv.transpose() * r.X * Tinv))},
+                   {"P", matrix_to_json(Mat(T * r.P * T.transpose()))}}}};
+  }
+  if (g.include.count("controllers")) {
+    design["controllers"] = {{"full_continuous", ss_json(r.controller_full)},
+                             {"reduced_continuous", ss_json(r.controller_reduced)},
+                             {"reduced_discrete", dss_json(r.controller_discrete)}};
+  }
 }
 
 ControllerFile generic_lqg_file(const GenericLqgRequest& g) {
@@ -342,11 +395,54 @@ ControllerFile generic_lqg_file(const GenericLqgRequest& g) {
               {"regulator_poles", cplx(r.regulator_poles)}, {"estimator_poles", cplx(r.estimator_poles)},
               {"full_order", r.controller_full.n_states()}, {"reduced_order", r.controller_reduced.n_states()},
               {"controller_unstable_poles", r.controller_unstable_poles}};
+  // Closed-loop poles, continuous with the full-order controller (the
+  // separation principle: the regulator's and the estimator's poles) and
+  // discrete with the reduced, discretised one (what runs).
+  const StateSpace loop_full = feedback(g.plant, r.controller_full, -1);
+  c.design["closed_loop_poles_full_continuous"] = cplx(loop_full.A.eigenvalues());
+  generic_lqg_extras(g, r, c.design);
   const auto dplant = c2d_zoh(g.plant, g.spec.ts_s);
   c.controller.plant_hash = plant_hash(dplant);
   // The plant is stable on its own: the LQG closes a loop around it.
-  c.checks = to_json(check_loop(dplant, r.controller_discrete));
+  const LoopCheck check = check_loop(dplant, r.controller_discrete);
+  c.design["closed_loop_poles_discrete"] = cplx(check.stability.poles);
+  c.checks = to_json(check);
   return c;
+}
+
+// `reduce-system` (the CLI's `reduce` with a system): a continuous system to a lower order, by balanced truncation,
+// singular perturbation (DC gain kept) or to a minimal realisation (the
+// states with Hankel singular values below n eps hsv(0) dropped). An unstable
+// system keeps its unstable part exactly (reduce_stable_part).
+json reduce_command(const json& req) {
+  if (!req.contains("system")) throw ConfigError("/system", "required: the continuous state space {A, B, C, D} to reduce");
+  const StateSpace sys = state_space_from_json(req.at("system"), "/system");
+  const auto n = sys.A.rows();
+  const std::string method = req.value("method", std::string("singular-perturbation"));
+  if (method != "minimal" && !req.contains("order"))
+    throw ConfigError("/order", "required for " + method + " (0 <= order <= " + std::to_string(n) + ")");
+  const Eigen::Index order = method == "minimal" ? n : req.at("order").get<Eigen::Index>();
+  if (order < 0 || order > n)
+    throw ConfigError("/order", "must be in [0, n = " + std::to_string(n) + "], got " + std::to_string(order));
+  const ReductionMethod how = method == "singular-perturbation" ? ReductionMethod::kSingularPerturbation
+                                                                : ReductionMethod::kTruncation;
+  const bool stable = n == 0 || sys.A.eigenvalues().real().maxCoeff() < 0;
+  const ReductionResult red = stable ? reduce(sys, order, how) : reduce_stable_part(sys, order, how);
+  auto dc = [](const StateSpace& s) -> json {
+    Eigen::FullPivLU<Mat> lu(s.A);
+    if (!lu.isInvertible()) return nullptr;
+    return matrix_to_json(Mat(s.D - s.C * lu.solve(s.B)));
+  };
+  return {{"method", method},
+          {"order", red.sys.n_states()},
+          {"original_order", n},
+          {"system", ss_json(red.sys)},
+          {"hsv", vec(red.hsv)},
+          {"error_bound", red.error_bound},
+          {"hinf_error", red.hinf_error},
+          {"hinf_error_freq_rad_s", red.hinf_error_freq_rad_s},
+          {"unstable_order", red.unstable_order},
+          {"dc_gain", {{"original", dc(sys)}, {"reduced", dc(red.sys)}}}};
 }
 
 /// The request's `lqg` object (defaults: LQG1 of Table 2).
@@ -425,6 +521,7 @@ json run_design_command(const std::string& cmd, const json& req) {
     return to_json(rotor_lqg_file(rc, rotor_lqg_options(req)));
   }
   if (cmd == "check") return check_json(req);
+  if (cmd == "reduce-system") return reduce_command(req);
   throw ConfigError("", "unknown command '" + cmd + "'");
 }
 

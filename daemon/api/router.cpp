@@ -5,6 +5,7 @@
 #include <functional>
 #include <mutex>
 #include <sstream>
+#include <string_view>
 
 #include "daemon/api/csv.hpp"
 #include "daemon/api/request_params.hpp"
@@ -31,30 +32,27 @@ const char* to_string(Role r) {
 }
 
 bool match_pattern(const std::string& pattern, const std::string& path, PathParams& params) {
-  auto split = [](const std::string& s) {
-    std::vector<std::string> out;
-    std::size_t i = 0;
-    while (i < s.size()) {
-      auto j = s.find('/', i + 1);
-      if (j == std::string::npos) j = s.size();
-      out.push_back(s.substr(i, j - i));
-      i = j;
-    }
-    return out;
-  };
-  const auto a = split(pattern), b = split(path);
-  if (a.size() != b.size()) return false;
+  // Segment by segment on views: a route that does not match allocates
+  // nothing (every request is tried against the route table, twice).
+  const std::string_view a(pattern), b(path);
+  std::size_t i = 0, j = 0;
   PathParams p;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (a[i].size() > 2 && a[i][1] == '{') {
-      const std::string name = a[i].substr(2, a[i].size() - 3);
-      const std::string v = b[i].substr(1);
-      if (v.empty()) return false;
-      p[name] = v;
-    } else if (a[i] != b[i]) {
+  while (i < a.size() && j < b.size()) {
+    if (a[i] != '/' || b[j] != '/') return false;
+    std::size_t ie = a.find('/', i + 1), je = b.find('/', j + 1);
+    if (ie == std::string_view::npos) ie = a.size();
+    if (je == std::string_view::npos) je = b.size();
+    const std::string_view pa = a.substr(i + 1, ie - i - 1), pb = b.substr(j + 1, je - j - 1);
+    if (pa.size() > 1 && pa.front() == '{' && pa.back() == '}') {
+      if (pb.empty()) return false;
+      p[std::string(pa.substr(1, pa.size() - 2))] = std::string(pb);
+    } else if (pa != pb) {
       return false;
     }
+    i = ie;
+    j = je;
   }
+  if (i != a.size() || j != b.size()) return false;
   params = std::move(p);
   return true;
 }
@@ -329,12 +327,12 @@ Response static_file(const Request& req, Services& s) {
 Router::Router() {
   codec::precompile_schemas();  // no handler compiles a schema (under its lock) on a first request
   const Role V = Role::kViewer, O = Role::kOperator, N = Role::kNone;
-  const Lane C = Lane::kCompute;
+  const Lane C = Lane::kCompute, I = Lane::kInline;
   routes_ = {
-      {"GET", "/api/v1/health", N, health},
-      {"GET", "/api/v1/openapi.json", N, openapi},
-      {"GET", "/api/v1/whoami", V, whoami},
-      {"GET", "/api/v1/rig", V, rig_state},
+      {"GET", "/api/v1/health", N, health, I},
+      {"GET", "/api/v1/openapi.json", N, openapi, I},
+      {"GET", "/api/v1/whoami", V, whoami, I},
+      {"GET", "/api/v1/rig", V, rig_state, I},
       {"POST", "/api/v1/rig/commands", O, rig_command},
       {"GET", "/api/v1/models", V, list_models},
       {"POST", "/api/v1/models", O, create_model, C},

@@ -61,8 +61,12 @@ using Handler = std::function<Response(const Request&, Services&, const PathPara
 /// 8, control before computation): the control lane (rig commands and state,
 /// controller swaps, health, small reads) never waits behind the compute lane
 /// (modes, Campbell, model and controller creation, run starts, big results),
-/// which is bounded and sheds load with 503 + Retry-After.
-enum class Lane { kControl, kCompute };
+/// which is bounded and sheds load with 503 + Retry-After. kInline routes are
+/// answered on the io thread that read them, with no hop to a lane and back:
+/// only reads of in-memory state that take no lock held across I/O or
+/// computation (health, whoami, the rig state, the OpenAPI text), so they
+/// cost what the JSON costs.
+enum class Lane { kControl, kCompute, kInline };
 
 struct Route {
   std::string method;

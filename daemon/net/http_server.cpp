@@ -158,7 +158,7 @@ class WsSession final : public StreamSink, public std::enable_shared_from_this<W
   bool writing_ = false, closed_ = false;
 };
 
-Request to_request(const http::request<http::string_body>& in) {
+Request to_request(http::request<http::string_body>& in) {
   Request r;
   r.method = std::string(in.method_string());
   r.target = std::string(in.target());
@@ -168,7 +168,7 @@ Request to_request(const http::request<http::string_body>& in) {
     for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     r.headers[name] = std::string(f.value());
   }
-  r.body = in.body();
+  r.body = std::move(in.body());
   return r;
 }
 
@@ -181,6 +181,7 @@ struct ServerContext {
   WorkLane& control;
   WorkLane& compute;
   EdgePolicy policy;
+  std::string server_header;  ///< "ambd/<version>", built once
 };
 
 /// The answer to a request Beast refused to parse, or nullopt when there is
@@ -244,9 +245,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
                                                             std::to_string(ctx_.options.target_limit) + " bytes"),
                   false, req.version());
     Request r = to_request(req);
-    beast::error_code peer_ec;
-    const auto peer = stream_.socket().remote_endpoint(peer_ec);
-    if (!peer_ec) r.remote_address = peer.address().to_string();
+    if (!peer_known_) {  // once per connection, not a getpeername() per request
+      beast::error_code peer_ec;
+      const auto peer = stream_.socket().remote_endpoint(peer_ec);
+      if (!peer_ec) peer_ = peer.address().to_string();
+      peer_known_ = !peer_ec;
+    }
+    r.remote_address = peer_;
     if (auto refusal = refuse_cross_site(r, ctx_.policy)) return send(*refusal, false, req.version());
     if (websocket::is_upgrade(req)) return upgrade(std::move(req), r);
     dispatch_to_lane(std::move(r), req.keep_alive(), req.version(), req.method() == http::verb::head);
@@ -262,7 +267,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
   void dispatch_to_lane(Request r, bool keep_alive, unsigned version, bool head) {
-    WorkLane& lane = ctx_.router.lane(r) == Lane::kCompute ? ctx_.compute : ctx_.control;
+    const Lane which = ctx_.router.lane(r);
+    if (which == Lane::kInline) {  // a cheap read: answered here, on the connection's strand
+      Response resp = ctx_.router.handle(r, ctx_.services);
+      if (head) resp.body.clear();
+      return send(std::move(resp), keep_alive, version);
+    }
+    WorkLane& lane = which == Lane::kCompute ? ctx_.compute : ctx_.control;
     auto self = shared_from_this();
     auto run = [self, r = std::move(r), keep_alive, version, head] {
       Response resp = self->ctx_.router.handle(r, self->ctx_.services);
@@ -298,19 +309,19 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
   void post_send(Response resp, bool keep_alive, unsigned version) {
-    net::post(stream_.get_executor(), [self = shared_from_this(), resp = std::move(resp), keep_alive, version] {
-      self->send(resp, keep_alive, version);
+    net::post(stream_.get_executor(), [self = shared_from_this(), resp = std::move(resp), keep_alive, version]() mutable {
+      self->send(std::move(resp), keep_alive, version);
     });
   }
 
-  void send(const Response& resp, bool keep_alive, unsigned version) {
+  void send(Response resp, bool keep_alive, unsigned version) {
     auto msg = std::make_shared<http::response<http::string_body>>(static_cast<http::status>(resp.status), version);
-    msg->set(http::field::server, "ambd/" + ctx_.services.options.version);
+    msg->set(http::field::server, ctx_.server_header);
     msg->set(http::field::content_type, resp.content_type);
     msg->set(http::field::cache_control, "no-store");
     for (const auto& [k, v] : resp.headers) msg->set(k, v);
     msg->keep_alive(keep_alive);
-    msg->body() = resp.body;
+    msg->body() = std::move(resp.body);
     msg->prepare_payload();
     http::async_write(stream_, *msg, [self = shared_from_this(), msg, keep_alive](beast::error_code ec, std::size_t) {
       if (ec) return;
@@ -343,6 +354,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   beast::tcp_stream stream_;
   ServerContext& ctx_;
+  std::string peer_;  ///< the peer's address, read once
+  bool peer_known_ = false;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   std::size_t drained_ = 0;
@@ -373,7 +386,7 @@ struct HttpServer::Impl {
       : options(o), ioc(std::max(1, o.io_threads)),
         control(lane_options("control", o.control_threads, 0, 0, o.control_nice)),
         compute(lane_options("compute", o.handler_threads, o.compute_queue, o.compute_timeout_s, o.compute_nice)),
-        context{options, r, s, control, compute, edge_policy(o)}, acceptor(net::make_strand(ioc)),
+        context{options, r, s, control, compute, edge_policy(o), "ambd/" + s.options.version}, acceptor(net::make_strand(ioc)),
         signals(ioc, SIGINT, SIGTERM) {
     const tcp::endpoint ep(net::ip::make_address(o.bind), o.port);
     acceptor.open(ep.protocol());

@@ -53,7 +53,12 @@ void validate_spec(const StateSpace& plant, const LqgSpec& s) {
   detail::require_dims(s.re, ny, ny, "/re");
   detail::require_spd(s.re, "/re");
   Eigen::Index nw = n;
-  if (s.gn.size()) {
+  if (s.gn.size() && s.gn_plant.size()) throw ConfigError("/gn", "give gn in balanced or in plant coordinates, not both");
+  if (s.gn_plant.size()) {
+    if (s.gn_plant.rows() != n) throw ConfigError("/gn", "must have n = " + std::to_string(n) + " rows");
+    detail::require_finite(s.gn_plant, "/gn");
+    nw = s.gn_plant.cols();
+  } else if (s.gn.size()) {
     if (s.gn.rows() != n) throw ConfigError("/gn", "must have n = " + std::to_string(n) + " rows");
     detail::require_finite(s.gn, "/gn");
     nw = s.gn.cols();
@@ -71,6 +76,17 @@ void validate_spec(const StateSpace& plant, const LqgSpec& s) {
     throw ConfigError("/qe_scale", "must be finite and >= 0");
   }
   if (s.reduced_order < 0) throw ConfigError("/reduced_order", "must be >= 0");
+  if (s.reduced_order > n)
+    throw ConfigError("/reduced_order", "is " + std::to_string(s.reduced_order) + ", above the plant's order n = " +
+                                            std::to_string(n) + " (the full-order controller has n states; 0 or n: no reduction)");
+  if (s.q.size()) {
+    if (!s.q_mod.empty() || s.q_default.size()) throw ConfigError("/q", "give q or q_mod / q_default, not both");
+    detail::require_dims(s.q, n, n, "/q");
+    detail::require_symmetric(s.q, "/q");
+    Eigen::SelfAdjointEigenSolver<Mat> es(s.q, Eigen::EigenvaluesOnly);
+    if (es.eigenvalues().minCoeff() < -1e-12 * std::max(1.0, s.q.norm()))
+      throw ConfigError("/q", "must be positive semi-definite");
+  }
   if (!std::isfinite(s.ts_s) || s.ts_s <= 0) throw ConfigError("/ts_s", "must be > 0");
   if (!std::isfinite(s.prewarp_rad_s) || s.prewarp_rad_s < 0 ||
       s.prewarp_rad_s >= kPi / s.ts_s) {
@@ -131,7 +147,9 @@ void design_regulator(const LqgSpec& spec, LqgResult& out) {
 void design_estimator(const LqgSpec& spec, LqgResult& out) {
   const StateSpace& sb = out.balanced.sys;
   const auto n = sb.A.rows();
-  const Mat Gn = spec.gn.size() ? spec.gn : Mat(spec.gn_scale * Mat::Identity(n, n));
+  const Mat Gn = spec.gn_plant.size() ? Mat(out.T_plant_balanced.partialPivLu().solve(spec.gn_plant))
+                 : spec.gn.size()     ? spec.gn
+                                      : Mat(spec.gn_scale * Mat::Identity(n, n));
   const Mat Qe = spec.qe.size() ? spec.qe : Mat(spec.qe_scale * Mat::Identity(Gn.cols(), Gn.cols()));
   const auto kf = kalman(sb.A, Gn, sb.C, Qe, spec.re);
   out.L = kf.L;
@@ -188,9 +206,11 @@ LqgResult design_lqg(const StateSpace& plant, const LqgSpec& spec) {
   validate_spec(plant, spec);
   LqgResult out;
   out.modal = modal_form(plant);
-  out.Q_mod = modal_weight(out.modal, spec);
+  out.Q_mod = spec.q.size() ? detail::symmetrized(Mat(out.modal.T.transpose() * spec.q * out.modal.T))
+                            : modal_weight(out.modal, spec);
   // Balanced realization of the modal system, xi = T_b chi.
   out.balanced = balanced_realization(out.modal.sys);
+  out.T_plant_balanced = out.modal.T * out.balanced.T;
   out.hsv_plant = out.balanced.hsv;
   design_regulator(spec, out);
   design_estimator(spec, out);

@@ -57,13 +57,20 @@ struct LqgSpec {
   /// "/q_default": weight of blocks beyond q_mod.size() (2x2; a 1x1 block
   /// uses its (0,0) entry). Empty = zero weight.
   Mat q_default;
+  /// "/q": the state weight as a full n x n matrix in the PLANT's own
+  /// coordinates (symmetric positive semi-definite), instead of q_mod /
+  /// q_default: x' q x = xi' (T' q T) xi in modal coordinates x = T xi.
+  Mat q;
   Mat r;                        ///< "/r": nu x nu, symmetric positive definite
   Mat qe;                       ///< "/qe": nw x nw process noise covariance; empty = qe_scale * I
   double qe_scale = 150.0;      ///< "/qe_scale"
   Mat gn;                       ///< "/gn": n x nw noise coupling (balanced coords); empty = gn_scale * I_n
   double gn_scale = 0.7;        ///< "/gn_scale"
+  /// Gn in the PLANT's coordinates (x' = A x + B u + Gn_plant w), instead of
+  /// gn: converted to the balanced coordinates as Tbal^-1 Gn_plant. "/gn".
+  Mat gn_plant;
   Mat re;                       ///< "/re": ny x ny measurement noise covariance, > 0
-  Eigen::Index reduced_order = 6;  ///< "/reduced_order": 0 or >= n means no reduction
+  Eigen::Index reduced_order = 6;  ///< "/reduced_order": 0 or n means no reduction; > n is refused
   ReductionMethod reduction = ReductionMethod::kSingularPerturbation;
   double ts_s = 1e-4;           ///< "/ts_s": controller sample time [s]
   ControllerDiscretization discretization = ControllerDiscretization::kTustin;
@@ -74,6 +81,7 @@ struct LqgResult {
   ModalResult modal;               ///< modal form of the plant (block order defines q_mod)
   BalancedRealization balanced;    ///< balanced realization of modal.sys (xi = T chi)
   Mat Q_mod, Q_bal;                ///< weights in modal and balanced coordinates
+  Mat T_plant_balanced;            ///< x = T chi: plant coordinates from balanced ones (modal T times balanced T)
   Mat K;                           ///< nu x n regulator gain (balanced coords), u = -K chi^
   Mat L;                           ///< n x ny estimator gain (balanced coords)
   Mat X, P;                        ///< regulator / estimator Riccati solutions

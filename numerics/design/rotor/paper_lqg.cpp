@@ -64,6 +64,9 @@ RotorLqgDesign design_rotor_lqg(const PlanePlant& plant, const std::vector<PidAx
   spec.re = o.re * Mat::Identity(ny, ny);
   spec.qe_scale = o.qe_scale;
   spec.gn_scale = o.gn_scale;
+  if (o.reduced_order > d.design_plant.n_states())
+    throw ConfigError("/lqg/reduced_order", "is " + std::to_string(o.reduced_order) + ", above the design plant's " +
+                                                std::to_string(d.design_plant.n_states()) + " states (/lqg/plant_order)");
   spec.reduced_order = o.reduced_order;
   spec.ts_s = loop.ts_s;
   spec.discretization = ControllerDiscretization::kTustin;

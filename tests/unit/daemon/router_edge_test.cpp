@@ -227,11 +227,32 @@ TEST(RouterEdge, RoutesAreClassifiedIntoLanes) {
            {"HEAD", "/api/v1/models/1/campbell"}})
     EXPECT_EQ(lane_of(m, t), Lane::kCompute) << m << " " << t;
   for (const auto& [m, t] : std::vector<std::pair<std::string, std::string>>{
-           {"POST", "/api/v1/rig/commands"}, {"GET", "/api/v1/rig"}, {"GET", "/api/v1/health"},
-           {"GET", "/api/v1/whoami"}, {"GET", "/api/v1/runs/4"}, {"POST", "/api/v1/runs/4/abort"},
+           {"POST", "/api/v1/rig/commands"}, {"GET", "/api/v1/runs/4"}, {"POST", "/api/v1/runs/4/abort"},
            {"POST", "/api/v1/controllers/3/activate"},
            {"GET", "/index.html"}, {"GET", "/api/v1/nothing"}, {"DELETE", "/api/v1/models/1/campbell"}})
     EXPECT_EQ(lane_of(m, t), Lane::kControl) << m << " " << t;
+  // Reads of in-memory state only: answered on the io thread.
+  for (const auto& [m, t] : std::vector<std::pair<std::string, std::string>>{
+           {"GET", "/api/v1/rig"}, {"HEAD", "/api/v1/rig"}, {"GET", "/api/v1/health"}, {"GET", "/api/v1/whoami"},
+           {"GET", "/api/v1/openapi.json"}})
+    EXPECT_EQ(lane_of(m, t), Lane::kInline) << m << " " << t;
+}
+
+// The route matcher compares segment by segment: a parameter needs a
+// non-empty segment, and a trailing or doubled slash is another path.
+TEST(RouterEdge, PatternsMatchWholeSegmentsOnly) {
+  PathParams p;
+  EXPECT_TRUE(match_pattern("/api/v1/runs/{id}/abort", "/api/v1/runs/42/abort", p));
+  EXPECT_EQ(p.at("id"), "42");
+  for (const char* path : {"/api/v1/runs//abort", "/api/v1/runs/42/abort/", "/api/v1/runs/42", "/api/v1/runs/42/abortx",
+                           "/api/v1/runsx/42/abort", "api/v1/runs/42/abort", "/api/v1/runs/42/abort/more", ""}) {
+    PathParams q;
+    EXPECT_FALSE(match_pattern("/api/v1/runs/{id}/abort", path, q)) << path;
+    EXPECT_TRUE(q.empty()) << path;
+  }
+  EXPECT_TRUE(match_pattern("/api/v1/health", "/api/v1/health", p));
+  EXPECT_FALSE(match_pattern("/api/v1/health", "/api/v1/health/", p));
+  EXPECT_FALSE(match_pattern("/api/v1/health", "/api/v1//health", p));
 }
 
 }  // namespace
