@@ -34,6 +34,18 @@ Checked check_args(const Mat& A, const Mat& B, const Mat& Q, const Mat& R, const
 }
 
 constexpr double kNewtonThreshold = 1e-13;
+// SB02MD forms G = B R^-1 B': with cond(R) below 1e6 that costs at most ~6
+// digits of G's last bits, which the residual check and the Newton step
+// recover; beyond it SB02OD's pencil keeps R unfactored.
+constexpr double kSchurMinRcond = 1e-6;
+
+// Reciprocal 2-norm condition number of a symmetric positive definite R.
+double rcond_spd(const Mat& R) {
+  if (R.size() == 0) return 0.0;
+  const Eigen::SelfAdjointEigenSolver<Mat> es(R, Eigen::EigenvaluesOnly);
+  const double hi = es.eigenvalues().maxCoeff(), lo = es.eigenvalues().minCoeff();
+  return hi > 0 && lo > 0 ? lo / hi : 0.0;
+}
 
 }  // namespace
 
@@ -82,11 +94,19 @@ RiccatiResult solve_riccati(slicot::Time time, const Mat& A, const Mat& B, const
   const Mat Qs = d.asDiagonal() * Q * d.asDiagonal();
   const Mat Ns = d.asDiagonal() * N;
   const bool has_n = N_in.size() != 0 && N.norm() > 0;
-  auto sol = slicot::sb02od(time, As, Bs, Qs, R, has_n ? Ns : Mat());
+  // The route by problem: the Schur method (SB02MD) on the Hamiltonian where
+  // it is as accurate as the deflating subspaces of SB02OD -- continuous, no
+  // cross term, R well conditioned (G = B R^-1 B' is then formed without
+  // loss) -- and SB02OD otherwise. Either way the residual is checked below
+  // and a Newton step taken when it is large.
+  const bool schur = continuous && !has_n && rcond_spd(R) > kSchurMinRcond;
+  auto sol = schur ? slicot::sb02md(As, detail::symmetrized(Mat(Bs * R.ldlt().solve(Bs.transpose()))), Qs)
+                   : slicot::sb02od(time, As, Bs, Qs, R, has_n ? Ns : Mat());
   auto residual = [&](const Mat& X) {
     return continuous ? care_residual(A, B, Q, R, N, X) : dare_residual(A, B, Q, R, N, X);
   };
   RiccatiResult out;
+  out.route = schur ? "SB02MD" : "SB02OD";
   out.X = detail::symmetrized(di.asDiagonal() * sol.X * di.asDiagonal());
   out.closed_loop_poles = sol.closed_loop_poles;
   out.residual_rel = residual(out.X);

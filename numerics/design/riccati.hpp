@@ -15,6 +15,8 @@
 // digits in the final linear solve of the Schur method.
 #pragma once
 
+#include <string>
+
 #include "rt/core/types.hpp"
 
 namespace amb::design {
@@ -24,6 +26,7 @@ struct RiccatiResult {
   Mat X;                    ///< n x n symmetric, stabilising
   double residual_rel = 0;  ///< relative residual in the original coordinates (see care/dare)
   CVec closed_loop_poles;   ///< eig of the optimal closed loop (A - B K)
+  std::string route;        ///< "SB02MD" (Schur, continuous, no N, R well conditioned) or "SB02OD"
 };
 
 /// Continuous-time algebraic Riccati equation

@@ -93,6 +93,44 @@ Sb02odResult sb02od(Time time, const Mat& A, const Mat& B, const Mat& Q, const M
   return out;
 }
 
+Sb02odResult sb02md(const Mat& A, const Mat& G, const Mat& Q) {
+  const int n = as_int(A.rows());
+  if (A.cols() != n || G.rows() != n || G.cols() != n || Q.rows() != n || Q.cols() != n)
+    throw NumericError("SB02MD: inconsistent dimensions");
+  Sb02odResult out;
+  if (n == 0) return out;
+  Mat a = A, g = G, q = Q, s(2 * n, 2 * n), u(2 * n, 2 * n);
+  Vec wr(2 * n), wi(2 * n);
+  const int lda = n, lds = 2 * n;
+  const int ldwork = std::max(2, 6 * n) + 64 * 2 * n;
+  std::vector<double> dwork(static_cast<std::size_t>(ldwork));
+  std::vector<int> iwork(static_cast<std::size_t>(2 * n)), bwork(static_cast<std::size_t>(2 * n));
+  double rcond = 0.0;
+  int info = 0;
+  const char dico = 'C', hinv = 'D', uplo = 'U', scal = 'G', sort = 'S';
+  sb02md_(&dico, &hinv, &uplo, &scal, &sort, &n, a.data(), &lda, g.data(), &lda, q.data(), &lda, &rcond, wr.data(),
+          wi.data(), s.data(), &lds, u.data(), &lds, iwork.data(), dwork.data(), &ldwork, bwork.data(), &info, k1, k1,
+          k1, k1, k1);
+  check_illegal("SB02MD", info);
+  switch (info) {
+    case 0: break;
+    case 1: fail("SB02MD", info, "the Hamiltonian is singular (discrete only)");
+    case 2: fail("SB02MD", info, "the QR algorithm failed to compute the Schur form of the Hamiltonian");
+    case 3: fail("SB02MD", info, "reordering the Schur form failed");
+    case 4:
+      fail("SB02MD", info,
+           "the Hamiltonian has less than n stable eigenvalues: eigenvalues on the imaginary axis, (A, B) not "
+           "stabilisable or (Q, A) not detectable");
+    case 5: fail("SB02MD", info, "U11 is singular: the solution cannot be formed");
+    default: fail("SB02MD", info, "unknown INFO");
+  }
+  out.X = 0.5 * (q + q.transpose());
+  out.rcond = rcond;
+  out.closed_loop_poles.resize(n);
+  for (int i = 0; i < n; ++i) out.closed_loop_poles(i) = cdouble(wr(i), wi(i));
+  return out;
+}
+
 Mat sb03md(Time time, const Mat& A, const Mat& C, bool transpose_a) {
   const int n = as_int(A.rows());
   if (A.cols() != n || C.rows() != n || C.cols() != n) {

@@ -29,6 +29,11 @@
 // SLICOT 5.0 (libslicot.so) Fortran entry points. INTEGER and LOGICAL are
 // 4-byte (gfortran default), CHARACTER*1 arguments have hidden lengths.
 extern "C" {
+void sb02md_(const char* dico, const char* hinv, const char* uplo, const char* scal, const char* sort,
+             const int* n, double* a, const int* lda, double* g, const int* ldg, double* q, const int* ldq,
+             double* rcond, double* wr, double* wi, double* s, const int* lds, double* u, const int* ldu,
+             int* iwork, double* dwork, const int* ldwork, int* bwork, int* info, std::size_t, std::size_t,
+             std::size_t, std::size_t, std::size_t);
 void sb02od_(const char* dico, const char* jobb, const char* fact, const char* uplo,
              const char* jobl, const char* sort, const int* n, const int* m, const int* p,
              double* a, const int* lda, double* b, const int* ldb, double* q, const int* ldq,
@@ -109,6 +114,15 @@ struct Sb02odResult {
 /// -- usually "not stabilisable/detectable" --, singular U11).
 Sb02odResult sb02od(Time time, const Mat& A, const Mat& B, const Mat& Q, const Mat& R,
                     const Mat& L = Mat());
+
+/// SB02MD, the Schur method on the 2n x 2n Hamiltonian (continuous only):
+///   Q + A'X + XA - X G X = 0,  G = B R^-1 B' (symmetric, formed by the caller).
+/// The real Schur form by the multishift QR algorithm is much cheaper than
+/// SB02OD's QZ on the 2n + m pencil, and as accurate when R is well
+/// conditioned (riccati.cpp chooses). closed_loop_poles: the n stable
+/// eigenvalues of the Hamiltonian (eig(A - G X)). Throws NumericError with the
+/// INFO meaning.
+Sb02odResult sb02md(const Mat& A, const Mat& G, const Mat& Q);
 
 /// SB03MD with JOB = 'X', FACT = 'N': solves for symmetric X
 ///   Continuous: op(A)' X + X op(A) = scale * C

@@ -26,6 +26,38 @@ TEST(Care, ScalarClosedForm) {
   EXPECT_NEAR(res.closed_loop_poles(0).real(), -std::sqrt(a * a + b * b * q / r), 1e-10);
 }
 
+// The route by problem (issue 14): the Schur method (SB02MD) where R is well
+// conditioned, SB02OD's pencil where it is not, both against the closed form
+// of 40 decoupled scalar channels (diagonal A, some unstable, B = I): x_i =
+// r_i (a_i + sqrt(a_i^2 + q_i / r_i)). 1e-11 relative: each channel is a
+// well-conditioned scalar problem; the 40 x 40 Schur form or pencil mixes
+// the channels only through rounding (TB01ID balancing, reordering), and the
+// Newton step tightens the residual.
+TEST(Care, SchurRouteWhereRIsWellConditionedAndBothMatchTheClosedForm) {
+  const int n = 40;
+  Vec a(n), q(n);
+  for (int i = 0; i < n; ++i) {
+    a(i) = (i % 3 == 0 ? 1.0 : -1.0) * (0.5 + 0.37 * i);  // every third unstable
+    q(i) = 1.0 + 0.1 * i;
+  }
+  for (double r_small : {0.5, 1e-9}) {
+    Vec r = Vec::Ones(n);
+    r(n - 1) = r_small;  // cond(R) 2 or 1e9
+    const auto res = care(a.asDiagonal(), Mat::Identity(n, n), q.asDiagonal(), r.asDiagonal());
+    EXPECT_EQ(res.route, r_small > 1e-6 ? "SB02MD" : "SB02OD");
+    for (int i = 0; i < n; ++i) {
+      const double x = r(i) * (a(i) + std::sqrt(a(i) * a(i) + q(i) / r(i)));
+      EXPECT_NEAR(res.X(i, i), x, 1e-11 * x) << res.route << " channel " << i;
+    }
+    EXPECT_LT((res.X - Mat(res.X.diagonal().asDiagonal())).norm(), 1e-10 * res.X.norm());  // decoupled
+    EXPECT_LE(res.residual_rel, 1e-13);
+  }
+  // A cross term keeps SB02OD (SB02MD has no N).
+  const auto with_n = care(a.asDiagonal(), Mat::Identity(n, n), q.asDiagonal(), Mat::Identity(n, n),
+                           Mat::Constant(n, n, 0.01));
+  EXPECT_EQ(with_n.route, "SB02OD");
+}
+
 TEST(Care, CrossTermEqualsShiftedProblem) {
   // With N, completing the square gives the N-free CARE for
   // A - B R^-1 N', Q - N R^-1 N' (exact identity, no approximation).
