@@ -99,3 +99,53 @@ test('Campbell diagram of a new paper-rig model with critical speeds', { timeout
   await shot(page, 'campbell');
   assert.deepEqual(unexpectedErrors(errors), []);
 });
+
+// Damping on the Campbell diagram and API 684 margins (issue 16): the table's zeta, AF and separation margins
+// are recomputed here from the API's answer (interpolating the branch's zeta on the speed grid), and the
+// plot's pixels carry the damping bands' colours.
+test('Campbell branches coloured by damping, with API 684 AF and separation margins', { timeout: 120000 }, async () => {
+  await showTab(page, 'campbell');
+  await page.fill('#campbell-form [name=op_min_rpm]', '1000');
+  await page.fill('#campbell-form [name=op_max_rpm]', '4500');
+  await page.dispatchEvent('#campbell-form [name=op_max_rpm]', 'change');
+  await page.waitForFunction(() => document.querySelector('#critical-speeds tbody tr')?.dataset.sm !== '', null, { timeout: 10000 });
+  const r = await page.evaluate(async () => {
+    const f = document.getElementById('campbell-form');
+    const q = new URLSearchParams({ max_rpm: f.max_rpm.value, points: f.points.value });
+    const res = await fetch(`/api/v1/models/${f.model_id.value}/campbell?${q}`);
+    const d = (await res.json()).campbell;
+    const rows = [...document.querySelectorAll('#critical-speeds tbody tr')].map((tr) => ({
+      zeta: Number(tr.dataset.zeta), af: Number(tr.dataset.af), sm: Number(tr.dataset.sm), verdict: tr.lastChild.textContent,
+      required: tr.children[7].textContent }));
+    const canvas = document.querySelector('#campbell-plot canvas');
+    const px = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height).data;
+    const seen = new Set();
+    for (let i = 0; i < px.length; i += 4) seen.add(`${px[i]},${px[i + 1]},${px[i + 2]}`);
+    return { d, rows, seen: [...seen], legend: document.getElementById('campbell-legend').children.length };
+  });
+  const s = r.d.speeds_rpm;
+  assert.equal(r.rows.length, r.d.critical_speeds.length);
+  r.d.critical_speeds.forEach((c, k) => {
+    const z = r.d.branches[c.branch].zeta;
+    let i = 1;
+    while (i < s.length - 1 && s[i] < c.speed_rpm) i += 1;
+    const t = (c.speed_rpm - s[i - 1]) / (s[i] - s[i - 1]);
+    const zeta = z[i - 1] + t * (z[i] - z[i - 1]);
+    const af = 1 / (2 * zeta);
+    const sm = (100 * (c.speed_rpm - 4500)) / 4500;  // every critical lies above 4,500 rpm
+    assert.ok(Math.abs(r.rows[k].zeta - zeta) < 1e-12, `zeta ${r.rows[k].zeta} vs ${zeta}`);
+    assert.ok(Math.abs(r.rows[k].af - af) < 1e-9 * af);
+    assert.ok(Math.abs(r.rows[k].sm - sm) < 1e-9 * sm);
+    const req = af < 2.5 ? 0 : 10 + 17 * (1 - 1 / (af - 1.5));
+    assert.equal(r.rows[k].verdict, req === 0 || sm >= req ? 'meets' : 'too close');
+  });
+  // The 1st bending pair at ~4,700 rpm has AF ~17, so 4 % above a 4,500 rpm range is too close (API 684
+  // asks for ~26 %); the well-damped bearing modes need no margin.
+  assert.ok(r.rows.some((x) => x.verdict === 'too close') && r.rows.some((x) => x.verdict === 'meets'));
+  console.log(`Campbell damping: ${r.rows.map((x) => `zeta ${x.zeta.toFixed(3)} AF ${x.af.toFixed(2)} SM ${x.sm.toFixed(0)} % (${x.verdict})`).join(' | ')}`);
+  assert.equal(r.legend, 4, 'four damping bands in the legend');
+  const bands = ['207,34,46', '191,135,0', '26,127,55', '31,111,235'].filter((c) => r.seen.includes(c));
+  assert.ok(bands.length >= 2, `branches drawn in the damping bands' colours (found ${bands.join(' ')})`);
+  await shot(page, 'campbell-damping');
+  assert.deepEqual(unexpectedErrors(errors), []);
+});

@@ -1,12 +1,42 @@
 // Campbell diagram of the rotor in closed loop with its PID (GET /api/v1/models/{id}/campbell, the output
 // of `amb campbell-cl`): whirl branches against speed (forward solid, backward dashed), the 1x line, and
 // the critical speeds (where a branch crosses 1x) marked and listed, as the paper's Fig. 9.
+// Branches are coloured by damping (ratio zeta or log decrement delta = 2 pi zeta / sqrt(1 - zeta^2)) in
+// the bands API 684 reads them by, and each critical speed gets its amplification factor AF = 1 / (2 zeta)
+// and, against an operating range the user enters, its separation margin and the margin API 684 asks for.
 
 import { api, fmt, el, status } from './api.js';
 import { makePlot } from './plots.js';
 
 const $ = (id) => document.getElementById(id);
 const PALETTE = ['#1f6feb', '#cf222e', '#1a7f37', '#8250df', '#bf8700', '#0a7ea4', '#d1242f', '#57606a'];
+// Damping bands by zeta (AF = 1 / (2 zeta)): AF > 10, 5-10, 2.5-5, < 2.5 (critically damped for API 684).
+export const DAMPING_BANDS = [
+  { max: 0.05, color: '#cf222e', label: 'AF > 10' },
+  { max: 0.1, color: '#bf8700', label: 'AF 5-10' },
+  { max: 0.2, color: '#1a7f37', label: 'AF 2.5-5' },
+  { max: Infinity, color: '#1f6feb', label: 'AF < 2.5 (critically damped)' },
+];
+export const logDecrement = (z) => (z < 1 ? (2 * Math.PI * z) / Math.sqrt(1 - z * z) : Infinity);
+export const bandOf = (z) => DAMPING_BANDS.findIndex((b) => z < b.max);
+
+// API 684 separation margin of a critical speed nc from the operating range [lo, hi] (rpm) and the margin
+// required for its amplification factor af; sm null when nc lies inside the range (0 margin).
+export function separationMargin(nc, af, lo, hi) {
+  const req = (above) => (af < 2.5 ? 0 : (above ? 10 : 0) + 17 * (1 - 1 / (af - 1.5)));
+  if (nc < lo) return { sm: (100 * (lo - nc)) / lo, required: req(false) };
+  if (nc > hi) return { sm: (100 * (nc - hi)) / hi, required: req(true) };
+  return { sm: 0, required: req(nc > (lo + hi) / 2) };
+}
+
+// zeta of branch b at speed rpm, interpolated linearly on the speed grid.
+function zetaAt(speeds, b, rpm) {
+  const z = b.zeta || [];
+  let i = 1;
+  while (i < speeds.length - 1 && speeds[i] < rpm) i += 1;
+  const t = Math.min(1, Math.max(0, (rpm - speeds[i - 1]) / (speeds[i] - speeds[i - 1] || 1)));
+  return z[i - 1] + t * (z[i] - z[i - 1]);
+}
 
 export class CampbellPanel {
   constructor({ app }) {
@@ -14,6 +44,7 @@ export class CampbellPanel {
     this.models = [];
     this.data = null;
     $('campbell-form').addEventListener('submit', (ev) => { ev.preventDefault(); this.load(); });
+    for (const n of ['colour_by', 'op_min_rpm', 'op_max_rpm']) $('campbell-form')[n].addEventListener('change', () => { if (this.data) this.draw(); });
     $('model-create').addEventListener('click', () => this.createModel());
     this.makeEmpty();
   }
@@ -78,6 +109,15 @@ export class CampbellPanel {
       return PALETTE[g % PALETTE.length];
     };
     const marks = crit.filter((c) => c.speed_rpm >= speeds[0] && c.speed_rpm <= speeds[speeds.length - 1]);
+    const f = $('campbell-form');
+    const by = f.colour_by.value;
+    const lo = Number(f.op_min_rpm.value), hi = Number(f.op_max_rpm.value);
+    const range = f.op_min_rpm.value !== '' && f.op_max_rpm.value !== '' && hi > lo && lo > 0 ? [lo, hi] : null;
+    const rows = crit.map((c) => {
+      const zeta = zetaAt(speeds, branches[c.branch] || {}, c.speed_rpm);
+      const af = 1 / (2 * zeta);
+      return { c, zeta, af, margin: range ? separationMargin(c.speed_rpm, af, range[0], range[1]) : null };
+    });
     makePlot($('campbell-plot'), {
       legend: { show: true, live: false },
       cursor: { drag: { x: true, y: true } },
@@ -85,7 +125,9 @@ export class CampbellPanel {
       axes: [{ label: 'rotor speed (rpm)', size: 30, labelSize: 16 }, { label: 'natural frequency (Hz)', size: 46, labelSize: 16 }],
       series: [
         { label: 'rpm' },
-        ...branches.map((b, i) => ({ label: `${i} ${b.whirl === 'forward' ? 'FW' : 'BW'}`, stroke: pairColor(i), width: 1.5,
+        // coloured by damping: the series line is drawn faint and the hook below strokes each segment
+        ...branches.map((b, i) => ({ label: `${i} ${b.whirl === 'forward' ? 'FW' : 'BW'}`,
+          stroke: by === 'pair' ? pairColor(i) : 'rgba(87,96,106,0.15)', width: 1.5,
           dash: b.whirl === 'backward' ? [6, 4] : undefined, spanGaps: false, points: { show: false } })),
         { label: '1x', stroke: '#57606a', width: 1.5, points: { show: false } },
       ],
@@ -93,6 +135,28 @@ export class CampbellPanel {
         draw: [(u) => {
           const ctx = u.ctx;
           ctx.save();
+          if (range) {  // the operating range, shaded
+            const x0 = u.valToPos(range[0], 'x', true), x1 = u.valToPos(range[1], 'x', true);
+            ctx.fillStyle = 'rgba(31,111,235,0.07)';
+            ctx.fillRect(x0, u.bbox.top, x1 - x0, u.bbox.height);
+          }
+          if (by !== 'pair') {
+            ctx.lineWidth = 2.5 * devicePixelRatio;
+            branches.forEach((b, i) => {
+              ctx.setLineDash(b.whirl === 'backward' ? [6 * devicePixelRatio, 4 * devicePixelRatio] : []);
+              for (let k = 1; k < speeds.length; k += 1) {
+                const y0 = ys[i][k - 1], y1 = ys[i][k];
+                if (y0 == null || y1 == null) continue;
+                const z = 0.5 * ((b.zeta || [])[k - 1] + (b.zeta || [])[k]);
+                ctx.strokeStyle = DAMPING_BANDS[bandOf(z)].color;
+                ctx.beginPath();
+                ctx.moveTo(u.valToPos(speeds[k - 1], 'x', true), u.valToPos(y0, 'y', true));
+                ctx.lineTo(u.valToPos(speeds[k], 'x', true), u.valToPos(y1, 'y', true));
+                ctx.stroke();
+              }
+            });
+            ctx.setLineDash([]);
+          }
           ctx.font = `${Math.round(10 * devicePixelRatio)}px system-ui`;
           for (const c of marks) {
             const x = u.valToPos(c.speed_rpm, 'x', true);
@@ -116,7 +180,27 @@ export class CampbellPanel {
     $('campbell-plot').dataset.branches = String(branches.length);
     $('campbell-plot').dataset.critical = String(marks.length);
     const tbody = $('critical-speeds').querySelector('tbody');
-    tbody.replaceChildren(...crit.map((c) => el('tr', {}, el('td', { text: c.branch }), el('td', { text: c.whirl }),
-      el('td', { class: 'num', text: fmt(c.speed_rpm, 5) }), el('td', { class: 'num', text: fmt(c.freq_hz, 4) }))));
+    tbody.replaceChildren(...rows.map(({ c, zeta, af, margin }) => {
+      const ok = !margin || margin.required === 0 || margin.sm >= margin.required;
+      return el('tr', { 'data-zeta': String(zeta), 'data-af': String(af), 'data-sm': margin ? String(margin.sm) : '' },
+        el('td', { text: c.branch }), el('td', { text: c.whirl }),
+        el('td', { class: 'num', text: fmt(c.speed_rpm, 5) }), el('td', { class: 'num', text: fmt(c.freq_hz, 4) }),
+        el('td', { class: 'num', text: fmt(zeta, 3) }), el('td', { class: 'num', text: fmt(af, 3) }),
+        el('td', { class: 'num', text: margin ? fmt(margin.sm, 3) : '' }),
+        el('td', { class: 'num', text: margin ? fmt(margin.required, 3) : '' }),
+        el('td', { class: margin ? (ok ? 'pass' : 'fail') : '', text: margin ? (ok ? 'meets' : 'too close') : '' }));
+    }));
+    const legend = $('campbell-legend');
+    legend.replaceChildren(...(by === 'pair' ? [el('span', { text: 'colour: forward/backward pair (dashed: backward whirl)' })]
+      : DAMPING_BANDS.map((b, i) => {
+        const lo = i === 0 ? 0 : DAMPING_BANDS[i - 1].max;
+        const txt = by === 'logdec'
+          ? `δ ${fmt(logDecrement(lo), 2)}${b.max === Infinity ? '+' : `-${fmt(logDecrement(b.max), 2)}`} (${b.label})`
+          : `ζ ${lo}${b.max === Infinity ? '+' : `-${b.max}`} (${b.label})`;
+        const span = el('span', { text: txt });
+        span.style.setProperty('--swatch', b.color);
+        return span;
+      })));
+    $('campbell-plot').dataset.colourBy = by;
   }
 }
