@@ -107,7 +107,6 @@ test('Campbell branches coloured by damping, with API 684 AF and separation marg
   await showTab(page, 'campbell');
   await page.fill('#campbell-form [name=op_min_rpm]', '1000');
   await page.fill('#campbell-form [name=op_max_rpm]', '4500');
-  await page.dispatchEvent('#campbell-form [name=op_max_rpm]', 'change');
   await page.waitForFunction(() => document.querySelector('#critical-speeds tbody tr')?.dataset.sm !== '', null, { timeout: 10000 });
   const r = await page.evaluate(async () => {
     const f = document.getElementById('campbell-form');
@@ -146,6 +145,20 @@ test('Campbell branches coloured by damping, with API 684 AF and separation marg
   assert.equal(r.legend, 4, 'four damping bands in the legend');
   const bands = ['207,34,46', '191,135,0', '26,127,55', '31,111,235'].filter((c) => r.seen.includes(c));
   assert.ok(bands.length >= 2, `branches drawn in the damping bands' colours (found ${bands.join(' ')})`);
+  // Every plot exports its picture and its data: the CSV has the x column, one per branch and the 1x line,
+  // and as many rows as speeds; the PNG is a PNG.
+  const [csv] = await Promise.all([page.waitForEvent('download'), page.click('#campbell-plot [data-export=csv]')]);
+  const text = await (await import('node:fs/promises')).readFile(await csv.path(), 'utf8');
+  const lines = text.trim().split('\n');
+  assert.equal(csv.suggestedFilename(), 'campbell-plot.csv');
+  assert.equal(lines.length, s.length + 1, 'a header and one row per speed');
+  assert.equal(lines[0].split(',').length, r.d.branches.length + 2);
+  assert.ok(lines[0].includes('"1x"'));
+  assert.equal(Number(lines[1].split(',')[0]), s[0]);
+  const [png] = await Promise.all([page.waitForEvent('download'), page.click('#campbell-plot [data-export=png]')]);
+  const bytes = await (await import('node:fs/promises')).readFile(await png.path());
+  assert.deepEqual([...bytes.subarray(0, 4)], [0x89, 0x50, 0x4e, 0x47], 'PNG signature');
+  assert.ok(bytes.length > 5000);
   await shot(page, 'campbell-damping');
   assert.deepEqual(unexpectedErrors(errors), []);
 });

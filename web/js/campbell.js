@@ -44,7 +44,12 @@ export class CampbellPanel {
     this.models = [];
     this.data = null;
     $('campbell-form').addEventListener('submit', (ev) => { ev.preventDefault(); this.load(); });
-    for (const n of ['colour_by', 'op_min_rpm', 'op_max_rpm']) $('campbell-form')[n].addEventListener('change', () => { if (this.data) this.draw(); });
+    // Redraw as the operating range is typed (debounced), not on 'change': that fires on blur, so a click on
+    // an export button right after typing would redraw the plot under the click.
+    let timer = 0;
+    const redraw = () => { clearTimeout(timer); timer = setTimeout(() => { if (this.data) this.draw(); }, 250); };
+    $('campbell-form').colour_by.addEventListener('change', redraw);
+    for (const n of ['op_min_rpm', 'op_max_rpm']) $('campbell-form')[n].addEventListener('input', redraw);
     $('model-create').addEventListener('click', () => this.createModel());
     this.makeEmpty();
   }

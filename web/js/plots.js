@@ -61,7 +61,51 @@ export function makePlot(container, opts, data) {
   u.__legendPx = legendPx;
   observed.set(container, u);
   ro.observe(container);
+  container.append(exportBar(container, u));
   return u;
+}
+
+/** The plot's data as CSV: one column per series (the x series first), labels as the header. */
+export function plotCsv(u) {
+  const cell = (v) => (v === null || v === undefined || (typeof v === 'number' && !Number.isFinite(v)) ? '' : String(v));
+  const head = u.series.map((s, i) => `"${String((s && s.label) || (i === 0 ? 'x' : `series ${i}`)).replace(/"/g, '""')}"`);
+  const rows = [head.join(',')];
+  const n = (u.data[0] || []).length;
+  for (let k = 0; k < n; k += 1) rows.push(u.data.map((col) => cell(col ? col[k] : null)).join(','));
+  return `${rows.join('\n')}\n`;
+}
+
+function download(name, href) {
+  const a = document.createElement('a');
+  a.href = href;
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+}
+
+// PNG (the canvas as drawn, hooks included) and CSV (the data) buttons beside every plot.
+function exportBar(container, u) {
+  const bar = document.createElement('div');
+  bar.className = 'plot-export';
+  const name = container.id || 'plot';
+  for (const [label, act] of [
+    ['PNG', () => download(`${name}.png`, u.ctx.canvas.toDataURL('image/png'))],
+    ['CSV', () => {
+      const url = URL.createObjectURL(new Blob([plotCsv(u)], { type: 'text/csv' }));
+      download(`${name}.csv`, url);
+      setTimeout(() => URL.revokeObjectURL(url), 10000);
+    }],
+  ]) {
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.textContent = label;
+    b.title = `${label === 'PNG' ? 'the plot as a PNG image' : 'the plotted data as CSV'} (${name})`;
+    b.dataset.export = label.toLowerCase();
+    b.addEventListener('click', act);
+    bar.append(b);
+  }
+  return bar;
 }
 
 export function destroyPlot(container) {
