@@ -385,6 +385,48 @@ Eigen::Map<const Mat> LinearPlant::nearest_table_entry(double speed_rad_s) const
   return Eigen::Map<const Mat>(table_.data() + block * g, lay_.n_states, n_col_);
 }
 
+LinearPlant::TickMap LinearPlant::tick_map(int g) const {
+  if (n_grid_ == 0) throw ConfigError("", "not configured");
+  if (g < 0 || g >= n_grid_) throw ConfigError("/speed", "grid index outside the speed table");
+  const size_t block = static_cast<size_t>(lay_.n_states) * static_cast<size_t>(n_col_);
+  TickMap m;
+  m.w_data = table_.data() + block * static_cast<size_t>(g);
+  m.n_states = lay_.n_states;
+  m.n_cols = n_col_;
+  m.layout = &lay_;
+  m.col_u = col_u_;
+  m.col_u_early = col_u_early_;
+  m.col_step = col_step_;
+  m.col_unb = col_unb_;
+  m.col_sine = col_sine_;
+  m.ts_s = ts_;
+  m.speed_rad_s = g * grid_step_rad_s_;
+  m.unbalance = unbalance_;
+  m.residual = residual_;
+  m.c_out = &c_out_;
+  m.res_cur = &res_cur_;
+  m.res_step = &res_step_;
+  m.res_sine = &res_sine_;
+  m.res_unb_re = &res_unb_re_;
+  m.res_unb_im = &res_unb_im_;
+  m.steps = &steps_;
+  m.sines = &sines_;
+  return m;
+}
+
+// Mirrors the lookup in step(): one product exactly when alpha is 0 (linear)
+// or always (nearest, a one-entry table).
+int LinearPlant::exact_grid_index(double speed_rad_s) const noexcept {
+  if (n_grid_ == 0 || !(speed_rad_s >= 0) || !std::isfinite(speed_rad_s)) return -1;
+  const double pos = speed_rad_s / grid_step_rad_s_;
+  const double last = static_cast<double>(n_grid_ - 1);
+  if (pos > last) return -1;
+  if (lookup_ == SpeedLookup::kNearest || n_grid_ == 1) return static_cast<int>(std::lround(pos));
+  auto g = static_cast<size_t>(pos);
+  if (g >= static_cast<size_t>(n_grid_ - 1)) return -1;  // step() interpolates with alpha = 1 there
+  return pos - static_cast<double>(g) == 0.0 ? static_cast<int>(g) : -1;
+}
+
 CMat LinearPlant::current_to_sensor_frf(double freq_hz, double speed_rad_s) const {
   const Eigen::Map<const Mat> W = nearest_table_entry(speed_rad_s);
   const cdouble z = std::exp(cdouble(0.0, 2 * kPi * freq_hz * ts_));

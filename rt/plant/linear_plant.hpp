@@ -109,6 +109,33 @@ class LinearPlant {
   /// it leaves out the static-correction feedthrough (y[k] += R u[k-1]).
   [[nodiscard]] DiscreteStateSpace current_to_sensor_model(double speed_rad_s) const;
 
+  /// What step() applies at one grid speed, for engines that step the same
+  /// tick in another form (modal_plant.hpp): the one-tick map W (n_states x
+  /// n_table_columns, columns w = [x; u_late; u_early; steps; unbalance exo;
+  /// sine exos]), the output map and the static-correction feedthrough.
+  /// Views into this plant: valid while it lives and is not reconfigured.
+  struct TickMap {
+    const double* w_data = nullptr;                   ///< column-major n_states x n_cols
+    int n_states = 0, n_cols = 0;
+    [[nodiscard]] Eigen::Map<const Mat> W() const { return {w_data, n_states, n_cols}; }
+    const PlantLayout* layout = nullptr;
+    int col_u = 0, col_u_early = 0, col_step = 0, col_unb = 0, col_sine = 0;
+    double ts_s = 0, speed_rad_s = 0;
+    bool unbalance = false, residual = false;
+    const Mat* c_out = nullptr;                       ///< outputs x state
+    const Mat *res_cur = nullptr, *res_step = nullptr, *res_sine = nullptr;
+    const Vec *res_unb_re = nullptr, *res_unb_im = nullptr;
+    const std::vector<ForceDisturbance>* steps = nullptr;
+    const std::vector<ForceDisturbance>* sines = nullptr;
+  };
+  /// The map step() uses at exactly grid speed g (0 <= g < n_grid, speed g x
+  /// speed_resolution). Throws ConfigError before configure() or for g out of range.
+  [[nodiscard]] TickMap tick_map(int g) const;
+  /// The grid index whose speed step() reads with a single product (alpha
+  /// exactly 0, or kNearest) when the mid-tick speed is exactly speed_rad_s;
+  /// -1 when step() would interpolate or clamp there.
+  [[nodiscard]] int exact_grid_index(double speed_rad_s) const noexcept;
+
  private:
   struct TickModel;  // the continuous model of one tick (linear_plant.cpp)
   // configure(), step by step
