@@ -6,6 +6,7 @@
 #include <string>
 #include <unsupported/Eigen/FFT>
 
+#include "numerics/campaign/batch_session.hpp"
 #include "numerics/campaign/workers.hpp"
 #include "rt/core/error.hpp"
 #include "numerics/ident/excitation.hpp"
@@ -51,59 +52,124 @@ void excite(RigDriver& s, const loop::Excitation& e) {
   s.command(c);
 }
 
-FrfPoint stepped_sine_point(RigDriver& s, const FrfCampaignConfig& c, int index) {
-  const double f = c.frequencies_hz[static_cast<size_t>(index)];
-  s.restart(point_seed(c.seed, index));
-  const std::int64_t t0 = s.tick();
-  FrfPoint p;
-  p.index = index;
-  p.frequency_hz = f;
-  p.U = CMat(kCh, kCh);
-  p.Y = CMat(kCh, kCh);
-  Mat coh_exp(kCh, kCh), sigma_y(kCh, kCh);
-  for (int e = 0; e < kCh; ++e) {
-    if (e > 0) {
-      excite(s, off());
-      s.run(c.pause_samples, [&](const loop::TelemetryFrame& fr) {
-        for (int i = 0; i < kCh; ++i) p.max_abs_y_m = std::max(p.max_abs_y_m, std::abs(fr.displacement_m[static_cast<size_t>(i)]));
-      });
-    }
-    const std::int64_t k0 = s.tick();
+// One stepped-sine point's four experiments as they are measured: the sine
+// of experiment e, the fit of its record, the point assembled at the end.
+// Shared by the single-rig path (stepped_sine_point) and the batched one
+// (stepped_sine_batch), so both compute a point with the same code.
+class SinePoint {
+ public:
+  SinePoint(const FrfCampaignConfig& c, int index, double ts) : c_(c), ts_(ts), fit_(0.0, ts) {
+    p_.index = index;
+    p_.frequency_hz = c.frequencies_hz[static_cast<size_t>(index)];
+    p_.U = CMat(kCh, kCh);
+    p_.Y = CMat(kCh, kCh);
+    coh_exp_ = Mat(kCh, kCh);
+    sigma_y_ = Mat(kCh, kCh);
+  }
+  void pause_frame(const loop::TelemetryFrame& fr) noexcept {
+    for (int i = 0; i < kCh; ++i) p_.max_abs_y_m = std::max(p_.max_abs_y_m, std::abs(fr.displacement_m[static_cast<size_t>(i)]));
+  }
+  /// Experiment e's record starts at tick k0: its excitation, a fresh fit.
+  loop::Excitation begin(int e, std::int64_t k0) {
+    k0_ = k0;
+    fit_ = ident::SineFit<2 * kCh>(p_.frequency_hz, ts_);
     loop::Excitation ex;
     ex.kind = loop::Excitation::Kind::kSine;
     ex.channel = e;
-    ex.amplitude_A = c.amplitude_A;
-    ex.frequency_hz = f;
+    ex.amplitude_A = c_.amplitude_A;
+    ex.frequency_hz = p_.frequency_hz;
     ex.start_tick = k0;
-    ex.end_tick = k0 + c.record_samples;
-    excite(s, ex);
-    ident::SineFit<2 * kCh> fit(f, s.ts_s());
-    const std::int64_t first = k0 + c.discard_samples, last = k0 + c.record_samples;
-    s.run(c.record_samples, [&](const loop::TelemetryFrame& fr) {
-      const auto k = static_cast<std::int64_t>(fr.tick);
-      std::array<double, 2 * kCh> x{};
-      for (int i = 0; i < kCh; ++i) {
-        x[static_cast<size_t>(i)] = fr.current_A[static_cast<size_t>(i)];
-        x[static_cast<size_t>(kCh + i)] = fr.displacement_m[static_cast<size_t>(i)];
-        p.max_abs_y_m = std::max(p.max_abs_y_m, std::abs(fr.displacement_m[static_cast<size_t>(i)]));
-      }
-      if (k >= first && k < last) fit.add(k - k0, x);
-    });
-    const auto r = fit.solve();
+    ex.end_tick = k0 + c_.record_samples;
+    return ex;
+  }
+  void record_frame(const loop::TelemetryFrame& fr) noexcept {
+    const auto k = static_cast<std::int64_t>(fr.tick);
+    std::array<double, 2 * kCh> x{};
+    for (int i = 0; i < kCh; ++i) {
+      x[static_cast<size_t>(i)] = fr.current_A[static_cast<size_t>(i)];
+      x[static_cast<size_t>(kCh + i)] = fr.displacement_m[static_cast<size_t>(i)];
+      p_.max_abs_y_m = std::max(p_.max_abs_y_m, std::abs(fr.displacement_m[static_cast<size_t>(i)]));
+    }
+    if (k >= k0_ + c_.discard_samples && k < k0_ + c_.record_samples) fit_.add(k - k0_, x);
+  }
+  void end(int e) {
+    const auto r = fit_.solve();
     const double n = static_cast<double>(r.samples);
     for (int i = 0; i < kCh; ++i) {
-      p.U(i, e) = r.phasor[static_cast<size_t>(i)];
-      p.Y(i, e) = r.phasor[static_cast<size_t>(kCh + i)];
-      coh_exp(i, e) = r.coherence[static_cast<size_t>(kCh + i)];
-      sigma_y(i, e) = r.residual_rms[static_cast<size_t>(kCh + i)] * std::sqrt(2.0 / n);
+      p_.U(i, e) = r.phasor[static_cast<size_t>(i)];
+      p_.Y(i, e) = r.phasor[static_cast<size_t>(kCh + i)];
+      coh_exp_(i, e) = r.coherence[static_cast<size_t>(kCh + i)];
+      sigma_y_(i, e) = r.residual_rms[static_cast<size_t>(kCh + i)] * std::sqrt(2.0 / n);
     }
   }
+  FrfPoint finish(std::int64_t ticks) {
+    p_.G = ident::estimate_frf(p_.U, p_.Y);
+    p_.coherence = coh_exp_;  // output i, input j: from experiment j
+    p_.std_error = propagate_std(p_.U, sigma_y_);
+    p_.ticks = ticks;
+    return std::move(p_);
+  }
+
+ private:
+  const FrfCampaignConfig& c_;
+  double ts_;
+  FrfPoint p_;
+  Mat coh_exp_, sigma_y_;
+  ident::SineFit<2 * kCh> fit_;
+  std::int64_t k0_ = 0;
+};
+
+FrfPoint stepped_sine_point(RigDriver& s, const FrfCampaignConfig& c, int index) {
+  s.restart(point_seed(c.seed, index));
+  const std::int64_t t0 = s.tick();
+  SinePoint pt(c, index, s.ts_s());
+  for (int e = 0; e < kCh; ++e) {
+    if (e > 0) {
+      excite(s, off());
+      s.run(c.pause_samples, [&](const loop::TelemetryFrame& fr) { pt.pause_frame(fr); });
+    }
+    excite(s, pt.begin(e, s.tick()));
+    s.run(c.record_samples, [&](const loop::TelemetryFrame& fr) { pt.record_frame(fr); });
+    pt.end(e);
+  }
   excite(s, off());
-  p.G = ident::estimate_frf(p.U, p.Y);
-  p.coherence = coh_exp;  // output i, input j: from experiment j
-  p.std_error = propagate_std(p.U, sigma_y);
-  p.ticks = s.tick() - t0;
-  return p;
+  return pt.finish(s.tick() - t0);
+}
+
+void excite(BatchSession& s, int lane, const loop::Excitation& e) {
+  loop::LoopCommand c = s.last_command(lane);
+  c.excitation = e;
+  s.command(lane, c);
+}
+
+// The points `indices` (one per lane; the last repeated to fill the lanes,
+// its copies dropped) measured together, experiment by experiment, exactly
+// as stepped_sine_point measures each.
+std::vector<FrfPoint> stepped_sine_batch(BatchSession& s, const FrfCampaignConfig& c, const std::vector<int>& indices) {
+  const int lanes = s.lanes();
+  std::vector<int> lane_index(static_cast<size_t>(lanes), indices.back());
+  std::copy(indices.begin(), indices.end(), lane_index.begin());
+  std::vector<std::uint64_t> seeds;
+  for (int i : lane_index) seeds.push_back(point_seed(c.seed, i));
+  s.restart(seeds);
+  const std::int64_t t0 = s.tick();
+  std::vector<SinePoint> pts;
+  pts.reserve(static_cast<size_t>(lanes));
+  for (int i : lane_index) pts.emplace_back(c, i, s.ts_s());
+  for (int e = 0; e < kCh; ++e) {
+    if (e > 0) {
+      for (int b = 0; b < lanes; ++b) excite(s, b, off());
+      s.run(c.pause_samples, [&](int b, const loop::TelemetryFrame& fr) { pts[static_cast<size_t>(b)].pause_frame(fr); });
+    }
+    const std::int64_t k0 = s.tick();
+    for (int b = 0; b < lanes; ++b) excite(s, b, pts[static_cast<size_t>(b)].begin(e, k0));
+    s.run(c.record_samples, [&](int b, const loop::TelemetryFrame& fr) { pts[static_cast<size_t>(b)].record_frame(fr); });
+    for (auto& p : pts) p.end(e);
+  }
+  for (int b = 0; b < lanes; ++b) excite(s, b, off());
+  std::vector<FrfPoint> out;
+  for (size_t b = 0; b < indices.size(); ++b) out.push_back(pts[b].finish(s.tick() - t0));
+  return out;
 }
 
 struct MultisinePlan {
@@ -258,6 +324,47 @@ std::vector<int> pending_items(const FrfCampaignConfig& c, const MultisinePlan* 
 
 int skipped_count(const std::vector<char>& skip) { return static_cast<int>(std::count(skip.begin(), skip.end(), 1)); }
 
+using PointsEmit = std::function<void(int, std::vector<FrfPoint>&)>;
+using OnPoint = std::function<void(const FrfPoint&, int, int)>;
+
+/// Hands finished points to the result (and to on_point, when given) in order.
+PointsEmit emit_points(FrfCampaignResult& out, std::vector<FrfPoint>& collected, const std::vector<char>& skip,
+                       int skipped, int total_points, const OnPoint* on_point) {
+  return [&out, &collected, &skip, skipped, total_points, on_point](int, std::vector<FrfPoint>& pts) {
+    for (auto& p : pts) {
+      out.ticks += p.ticks;
+      if (skip[static_cast<size_t>(p.index)] != 0) continue;  // a re-measured record's kept point
+      collected.push_back(std::move(p));
+      if (on_point != nullptr && *on_point) (*on_point)(collected.back(), skipped + static_cast<int>(collected.size()), total_points);
+    }
+  };
+}
+
+/// Lanes per batch: 1 (one rig per point) unless asked for and the rig allows
+/// it; auto (0) is kAutoLanes. Never a function of the thread count: the
+/// groups, and so the numbers, are the same whatever the threads (each lane's
+/// arithmetic does not depend on the other lanes).
+constexpr int kAutoLanes = 8;
+int batch_lanes(const FrfCampaignConfig& c, const SimRig& rig, int items) {
+  if (c.lanes == 1 || items < 2 || !BatchSession::supports(rig)) return 1;
+  return std::min(c.lanes > 1 ? c.lanes : kAutoLanes, items);
+}
+
+/// Stepped-sine points in groups of `lanes` on batched sessions, one per worker.
+void run_batched(const SimRig& rig, const FrfCampaignConfig& c, const std::vector<int>& items, int lanes,
+                 const PointsEmit& emit, const std::atomic<bool>* abort) {
+  std::vector<std::vector<int>> groups;
+  for (size_t k = 0; k < items.size(); k += static_cast<size_t>(lanes))
+    groups.emplace_back(items.begin() + static_cast<std::ptrdiff_t>(k),
+                        items.begin() + static_cast<std::ptrdiff_t>(std::min(items.size(), k + static_cast<size_t>(lanes))));
+  std::function<std::unique_ptr<BatchSession>()> make = [&] {
+    return std::make_unique<BatchSession>(rig, lanes, c.isa);
+  };
+  std::function<std::vector<FrfPoint>(std::unique_ptr<BatchSession>&, int)> work =
+      [&](std::unique_ptr<BatchSession>& s, int g) { return stepped_sine_batch(*s, c, groups[static_cast<size_t>(g)]); };
+  if (!run_indexed(static_cast<int>(groups.size()), c.threads, make, work, emit, abort)) throw CampaignAborted();
+}
+
 }  // namespace
 
 void validate(const FrfCampaignConfig& c, double ts, double amplifier_limit_A) {
@@ -277,6 +384,7 @@ void validate(const FrfCampaignConfig& c, double ts, double amplifier_limit_A) {
   if (!(c.amplitude_A > 0) || !(c.amplitude_A < amplifier_limit_A))
     throw ConfigError("/amplitude_A", "must be in (0, amplifier limit " + std::to_string(amplifier_limit_A) + " A)");
   if (c.threads < 0) throw ConfigError("/threads", "must be >= 0");
+  if (c.lanes < 0) throw ConfigError("/lanes", "must be >= 0");
   (void)skip_mask(c.skip_points, static_cast<int>(c.frequencies_hz.size()));
   if (c.method == FrfCampaignConfig::Method::kMultisine) {
     if (c.multisine_records < 1) throw ConfigError("/multisine_records", "must be >= 1");
@@ -304,6 +412,14 @@ FrfCampaignResult run_frf_campaign(const SimRig& rig_in, const FrfCampaignConfig
   out.threads = worker_count(c.threads, static_cast<int>(items.size()));
   std::vector<FrfPoint> collected;
   collected.reserve(static_cast<size_t>(total_points - skipped));
+  const int lanes = multisine ? 1 : batch_lanes(c, rig, static_cast<int>(items.size()));
+  if (lanes > 1) {
+    out.threads = worker_count(c.threads, (static_cast<int>(items.size()) + lanes - 1) / lanes);
+    run_batched(rig, c, items, lanes, emit_points(out, collected, skip, skipped, total_points, &on_point), abort);
+    out.points = std::move(collected);
+    out.rig_time_s = static_cast<double>(out.ticks) * rig.loop.period_s();
+    return out;
+  }
   std::function<std::unique_ptr<RigSession>()> make = [&rig] { return std::make_unique<RigSession>(rig); };
   std::function<std::vector<FrfPoint>(std::unique_ptr<RigSession>&, int)> work =
       [&](std::unique_ptr<RigSession>& s, int k) {
@@ -311,14 +427,8 @@ FrfCampaignResult run_frf_campaign(const SimRig& rig_in, const FrfCampaignConfig
         if (multisine) return multisine_record(*s, c, plan, item);
         return std::vector<FrfPoint>{stepped_sine_point(*s, c, item)};
       };
-  std::function<void(int, std::vector<FrfPoint>&)> emit = [&](int, std::vector<FrfPoint>& pts) {
-    for (auto& p : pts) {
-      out.ticks += p.ticks;
-      if (skip[static_cast<size_t>(p.index)] != 0) continue;  // a re-measured record's kept point
-      collected.push_back(std::move(p));
-      if (!multisine && on_point) on_point(collected.back(), skipped + static_cast<int>(collected.size()), total_points);
-    }
-  };
+  std::function<void(int, std::vector<FrfPoint>&)> emit =
+      emit_points(out, collected, skip, skipped, total_points, multisine ? nullptr : &on_point);
   if (!items.empty() && !run_indexed(static_cast<int>(items.size()), c.threads, make, work, emit, abort))
     throw CampaignAborted();
   std::sort(collected.begin(), collected.end(), [](const FrfPoint& a, const FrfPoint& b) { return a.index < b.index; });

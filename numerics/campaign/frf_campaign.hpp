@@ -17,6 +17,14 @@
 // records so that each record spans the band; phasors by a DFT of whole
 // periods, noise from the unexcited bins next to each tone.
 //
+// Batched (FrfCampaignConfig::lanes, default auto): on a simulated rig that
+// BatchSession supports, stepped-sine points are measured in groups of up to
+// 8, one lane each, on one batched rig (a ControlLoop per lane, one modal
+// plant step per tick for all): the work item is then a group, and abort
+// acts between groups. Each lane is measured exactly as its point is on its
+// own rig; the numbers agree with lanes = 1 (one RigSession per point) to
+// rounding, 1e-10 relative (tested, measured ~1e-13).
+//
 // Workers: frequency points (or multisine records) are independent: each
 // starts from restart() with a seed derived from its index, on a session
 // owned by one worker. Workers take the next index from an atomic counter;
@@ -41,6 +49,7 @@
 #include <vector>
 
 #include "numerics/campaign/rig_session.hpp"
+#include "rt/plant/modal_plant.hpp"
 #include "numerics/ident/frf.hpp"
 
 namespace amb::campaign {
@@ -54,6 +63,13 @@ struct FrfCampaignConfig {
   int pause_samples = 4000;
   int multisine_records = 16;           ///< multisine: records the tones are dealt to
   int threads = 0;                      ///< 0 = hardware concurrency
+  /// Stepped sine on a simulated rig: points measured together on one batched
+  /// rig (BatchSession: one modal plant step for all of them per tick).
+  /// 0 = auto (up to 8 when BatchSession::supports the rig), 1 = one rig per
+  /// point (RigSession, the dense single-experiment path), n = n per batch.
+  /// The same numbers to rounding either way (tested: 1e-10 relative).
+  int lanes = 0;
+  plant::KernelIsa isa = plant::KernelIsa::kAuto;  ///< the batched plant's kernel
   std::uint64_t seed = 1;
   std::vector<int> skip_points;         ///< point indices already measured (a resumed campaign)
 };

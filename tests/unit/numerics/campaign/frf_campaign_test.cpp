@@ -10,6 +10,7 @@
 #include "rt/core/error.hpp"
 #include "numerics/design/rotor/controller.hpp"
 #include "numerics/design/rotor/rotor_plant.hpp"
+#include "numerics/ident/excitation.hpp"
 #include "numerics/model/presets.hpp"
 #include "app/codec/rig_command.hpp"
 
@@ -131,12 +132,29 @@ TEST(FrfCampaign, AbortStopsBetweenPoints) {
   c.record_samples = 2000;
   c.discard_samples = 500;
   c.threads = 1;
+  c.lanes = 1;  // one rig per point: abort between points
   std::atomic<bool> abort{false};
   int seen = 0;
   EXPECT_THROW(run_frf_campaign(rig, c, [&](const FrfPoint&, int, int) { if (++seen == 2) abort = true; }, &abort),
                CampaignAborted);
   EXPECT_GE(seen, 2);
   EXPECT_LT(seen, static_cast<int>(c.frequencies_hz.size()));
+}
+
+TEST(FrfCampaign, AbortStopsBetweenBatchesOfPoints) {
+  const SimRig rig = paper_rig();
+  FrfCampaignConfig c;
+  c.frequencies_hz = ident::frequency_grid(2, 600, 20, ident::Spacing::kLog);
+  c.record_samples = 2000;
+  c.discard_samples = 500;
+  c.threads = 1;
+  c.lanes = 4;
+  std::atomic<bool> abort{false};
+  int seen = 0;
+  EXPECT_THROW(run_frf_campaign(rig, c, [&](const FrfPoint&, int, int) { if (++seen == 2) abort = true; }, &abort),
+               CampaignAborted);
+  EXPECT_GE(seen, 4);  // the first batch is handed out whole
+  EXPECT_LT(seen, 20);
 }
 
 // A multisine measures many bins per record; on a noise-free rig with the
