@@ -42,15 +42,20 @@ void BM_FrfPoint(benchmark::State& state) {
   campaign::FrfCampaignConfig c;
   c.frequencies_hz = {75.0};
   c.threads = 1;
+  c.lanes = 1;  // one point: the dense single-experiment path
   for (auto _ : state) benchmark::DoNotOptimize(campaign::run_frf_campaign(rig, c));
   state.counters["ticks"] = 56000;
 }
 BENCHMARK(BM_FrfPoint)->Unit(benchmark::kMillisecond);
 
+// lanes:0 is the default (batched, 8 points per modal plant step), lanes:1
+// the dense single-experiment path (one RigSession per point) it replaced.
+// rtf = rig time / wall time (the real-time factor).
 void BM_FrfCampaignDefault(benchmark::State& state) {
   const auto rig = paper_rig(0.5e-6);
   campaign::FrfCampaignConfig c;
   c.frequencies_hz = ident::frequency_grid(0.9, 721, 800, ident::Spacing::kLog);
+  c.lanes = static_cast<int>(state.range(0));
   double rig_time = 0;
   int threads = 0;
   for (auto _ : state) {
@@ -60,8 +65,9 @@ void BM_FrfCampaignDefault(benchmark::State& state) {
   }
   state.counters["rig_time_s"] = rig_time;
   state.counters["threads"] = threads;
+  state.counters["rtf"] = benchmark::Counter(rig_time * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_FrfCampaignDefault)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_FrfCampaignDefault)->Arg(0)->Arg(1)->ArgNames({"lanes"})->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 void BM_Runup60s(benchmark::State& state) {
   campaign::SimRig rig = paper_rig();
@@ -71,6 +77,7 @@ void BM_Runup60s(benchmark::State& state) {
   double rig_time = 0;
   for (auto _ : state) rig_time = campaign::run_runup(rig, c).rig_time_s;
   state.counters["rig_time_s"] = rig_time;
+  state.counters["rtf"] = benchmark::Counter(rig_time * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Runup60s)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -184,6 +184,20 @@ Vec balancing(const Mat& A) {
 
 Decomposition decompose_balanced(const Mat& Ad, const PlantLayout& lay, double& residual, double& condition);
 
+ModalPlant::SparseRows sparse_rows(const Mat& A) {
+  ModalPlant::SparseRows s;
+  s.ptr.push_back(0);
+  for (Eigen::Index r = 0; r < A.rows(); ++r) {
+    for (Eigen::Index c = 0; c < A.cols(); ++c)
+      if (A(r, c) != 0.0) {
+        s.col.push_back(static_cast<int>(c));
+        s.val.push_back(A(r, c));
+      }
+    s.ptr.push_back(static_cast<int>(s.col.size()));
+  }
+  return s;
+}
+
 Decomposition decompose(const Mat& Ad, const PlantLayout& lay, double& residual, double& condition) {
   const Vec d = balancing(Ad);
   const Mat B = d.cwiseInverse().asDiagonal() * Ad * d.asDiagonal();
@@ -247,10 +261,7 @@ void ModalPlant::configure(const LinearPlant& dense, double speed_rad_s, int lan
   partner_ = d.partner;
   const Mat Vinv = d.V.fullPivLu().inverse();
   nu_ = lay_.split_delay ? 2 * lay_.nc : lay_.nc;
-  const Mat Fu = Vinv * W.middleCols(m.col_u, nu_);
-  F_.resize(static_cast<size_t>(n_) * static_cast<size_t>(nu_));
-  for (int i = 0; i < n_; ++i)
-    for (int j = 0; j < nu_; ++j) F_[static_cast<size_t>(i * nu_ + j)] = Fu(i, j);
+  F_ = sparse_rows(Vinv * W.middleCols(m.col_u, nu_));
   n_common_ = m.n_cols - m.col_step;
   Fc_ = Vinv * W.rightCols(n_common_);
   unbalance_ = m.unbalance;
@@ -258,10 +269,11 @@ void ModalPlant::configure(const LinearPlant& dense, double speed_rad_s, int lan
   steps_ = *m.steps;
   sines_ = *m.sines;
   build_outputs(m, d.V);
-  z_.assign(static_cast<size_t>(n_) * static_cast<size_t>(lanes_), 0.0);
+  stride_ = (lanes_ + kLaneChunk - 1) / kLaneChunk * kLaneChunk;
+  z_.assign(static_cast<size_t>(n_) * static_cast<size_t>(stride_), 0.0);
   zn_ = z_;
-  u_.assign(static_cast<size_t>(nu_) * static_cast<size_t>(lanes_), 0.0);
-  y_.assign(static_cast<size_t>(rows_) * static_cast<size_t>(lanes_), 0.0);
+  u_.assign(static_cast<size_t>(nu_) * static_cast<size_t>(stride_), 0.0);
+  y_.assign(static_cast<size_t>(rows_) * static_cast<size_t>(stride_), 0.0);
   wc_ = Vec::Zero(n_common_);
   g_ = Vec::Zero(n_);
   yc_ = Vec::Zero(rows_ + lay_.nc);
@@ -309,12 +321,8 @@ void ModalPlant::build_outputs(const LinearPlant::TickMap& m, const Mat& V) {
     res_unb_im_(r) = (*m.res_unb_im)(s);
   }
   const Mat H = Cx * V;
-  H_.resize(static_cast<size_t>(rows_) * static_cast<size_t>(n_));
-  D_.resize(static_cast<size_t>(rows_) * static_cast<size_t>(nu_));
-  for (int r = 0; r < rows_; ++r) {
-    for (int i = 0; i < n_; ++i) H_[static_cast<size_t>(r * n_ + i)] = H(r, i);
-    for (int j = 0; j < nu_; ++j) D_[static_cast<size_t>(r * nu_ + j)] = Du(r, j);
-  }
+  H_ = sparse_rows(H.topRows(rows_));
+  D_ = sparse_rows(Du.topRows(rows_));
   Hact_ = H.bottomRows(nc);
   Dact_ = Du.bottomRows(nc).leftCols(nc);
 }
@@ -383,16 +391,21 @@ StepStatus ModalPlant::step() noexcept {
   common_feedthrough(t, static_cast<double>(k_) * ts_);
   Kernel k;
   k.n = n_;
-  k.lanes = lanes_;
-  k.nu = nu_;
+  k.stride = stride_;
   k.rows = rows_;
   k.diag = diag_.data();
   k.off = off_.data();
   k.partner = partner_.data();
-  k.F = F_.data();
+  k.F_ptr = F_.ptr.data();
+  k.F_col = F_.col.data();
+  k.F_val = F_.val.data();
+  k.H_ptr = H_.ptr.data();
+  k.H_col = H_.col.data();
+  k.H_val = H_.val.data();
+  k.D_ptr = D_.ptr.data();
+  k.D_col = D_.col.data();
+  k.D_val = D_.val.data();
   k.g = g_.data();
-  k.H = H_.data();
-  k.D = D_.data();
   k.yc = yc_.data();
   k.z = z_.data();
   k.zn = zn_.data();

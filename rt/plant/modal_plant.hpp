@@ -95,12 +95,20 @@ class ModalPlant {
   /// Lane b's state in the dense plant's coordinates (x = V z). Allocates; for tests.
   [[nodiscard]] Vec dense_state(int lane) const;
 
+  /// Lanes are stepped in chunks of this many (the lane stride is padded to a multiple).
+  static constexpr int kLaneChunk = 8;
+  /// A sparse row-major matrix (its exact zeros left out).
+  struct SparseRows {
+    std::vector<int> ptr, col;
+    std::vector<double> val;
+  };
   /// The batched kernel's arguments (modal_kernel.cpp); public for the kernel only.
   struct Kernel {
-    int n = 0, lanes = 0, nu = 0, rows = 0;
+    int n = 0, stride = 0, rows = 0;
     const double *diag = nullptr, *off = nullptr;
     const int* partner = nullptr;
-    const double *F = nullptr, *g = nullptr, *H = nullptr, *D = nullptr, *yc = nullptr;
+    const int *F_ptr = nullptr, *F_col = nullptr, *H_ptr = nullptr, *H_col = nullptr, *D_ptr = nullptr, *D_col = nullptr;
+    const double *F_val = nullptr, *H_val = nullptr, *D_val = nullptr, *g = nullptr, *yc = nullptr;
     const double* z = nullptr;
     double* zn = nullptr;
     const double* u = nullptr;
@@ -109,14 +117,14 @@ class ModalPlant {
 
  private:
   [[nodiscard]] std::size_t idx(int row, int lane) const noexcept {
-    return static_cast<std::size_t>(row) * static_cast<std::size_t>(lanes_) + static_cast<std::size_t>(lane);
+    return static_cast<std::size_t>(row) * static_cast<std::size_t>(stride_) + static_cast<std::size_t>(lane);
   }
   void build_outputs(const LinearPlant::TickMap& m, const Mat& V);
   void common_inputs(double t) noexcept;
   void common_feedthrough(double t, double t1) noexcept;
 
   PlantLayout lay_;
-  int n_ = 0, lanes_ = 0, nu_ = 0, rows_ = 0, n_common_ = 0;
+  int n_ = 0, lanes_ = 0, stride_ = 0, nu_ = 0, rows_ = 0, n_common_ = 0;
   double ts_ = 0, speed_ = 0, theta_ = 0, residual_ = 0, condition_ = 0;
   std::int64_t k_ = 0;
   KernelIsa isa_ = KernelIsa::kGeneric;
@@ -124,9 +132,9 @@ class ModalPlant {
   // modal form: z_new[i] = diag[i] z[i] + off[i] z[partner[i]] + g[i] + F(i, :) u
   std::vector<double> diag_, off_;
   std::vector<int> partner_;
-  std::vector<double> F_;        // n x nu, row-major (lane inputs: late, then early)
+  SparseRows F_;                 // n x nu (lane inputs: late, then early)
   Mat Fc_;                       // n x n_common (steps, unbalance, sines)
-  std::vector<double> H_, D_;    // rows x n, rows x nu, row-major; rows: sensors, coils, monitored
+  SparseRows H_, D_;             // rows x n, rows x nu; rows: sensors, coils, monitored
   Mat Hact_;                     // nc x n: actuator displacements (output() only)
   Mat Dact_;                     // nc x nc: their current feedthrough (no amplifier lag)
   Mat Vmat_;                     // x = V z
