@@ -11,6 +11,7 @@
 //    as counters; "equal accuracy" rig time = rig time x (error / reference
 //    error)^2, since the noise error falls as 1/sqrt(record length).
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include "numerics/campaign/frf_campaign.hpp"
 #include "numerics/campaign/rig_validation.hpp"
@@ -50,19 +51,33 @@ BENCHMARK(BM_FrfPoint)->Unit(benchmark::kMillisecond);
 
 // lanes:0 is the default (batched, 8 points per modal plant step), lanes:1
 // the dense single-experiment path (one RigSession per point) it replaced.
-// rtf = rig time / wall time (the real-time factor).
+// rtf = rig time / wall time (the real-time factor). On a shared host the
+// workers get less than the cores, so also: cpu_s = the process's CPU time
+// (all threads) and rtf_per_core = rig time / cpu_s; on an idle host with
+// `threads` cores rtf approaches threads x rtf_per_core.
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 void BM_FrfCampaignDefault(benchmark::State& state) {
   const auto rig = paper_rig(0.5e-6);
   campaign::FrfCampaignConfig c;
   c.frequencies_hz = ident::frequency_grid(0.9, 721, 800, ident::Spacing::kLog);
   c.lanes = static_cast<int>(state.range(0));
-  double rig_time = 0;
+  double rig_time = 0, cpu_s = 0;
   int threads = 0;
   for (auto _ : state) {
+    const double cpu0 = process_cpu_s();
     const auto r = campaign::run_frf_campaign(rig, c);
+    cpu_s += process_cpu_s() - cpu0;
     rig_time = r.rig_time_s;
     threads = r.threads;
   }
+  state.counters["cpu_s"] = cpu_s / static_cast<double>(state.iterations());
+  state.counters["rtf_per_core"] = rig_time * static_cast<double>(state.iterations()) / cpu_s;
   state.counters["rig_time_s"] = rig_time;
   state.counters["threads"] = threads;
   state.counters["rtf"] = benchmark::Counter(rig_time * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);

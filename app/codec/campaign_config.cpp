@@ -92,6 +92,7 @@ campaign::FrfCampaignConfig frf_config(const json& req) {
                  : campaign::FrfCampaignConfig::Method::kSteppedSine;
   c.multisine_records = req.value("multisine_records", c.multisine_records);
   c.threads = req.value("threads", 0);
+  c.lanes = req.value("lanes", 0);
   c.seed = req.value("seed", std::uint64_t{1});
   return c;
 }

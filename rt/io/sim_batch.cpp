@@ -24,6 +24,19 @@ class SimBatch::Lane final : public loop::IoBackend {
   void reset(std::uint64_t seed) {
     delay_.reset();
     noise_ = plant::SensorNoise(noise_rms_, seed);
+    noise_next_ = noise_buffer_.size();
+  }
+
+  // The noise of the next reading: the generator's next draw, as SimBackend
+  // takes it, drawn kNoiseBlock at a time (the same sequence; a tight loop
+  // of draws overlaps their log and sqrt latencies, interleaved with the
+  // loop's tick it does not).
+  double next_noise() noexcept {
+    if (noise_next_ == noise_buffer_.size()) {
+      for (double& v : noise_buffer_) v = noise_();
+      noise_next_ = 0;
+    }
+    return noise_buffer_[noise_next_++];
   }
 
   StepStatus read_sensors(double t_s, loop::SensorFrame& out) noexcept override {
@@ -36,7 +49,7 @@ class SimBatch::Lane final : public loop::IoBackend {
     for (int c = 0; c < static_cast<int>(out.displacement_m.size()); ++c) {
       const auto i = static_cast<size_t>(c);
       const double x = c < nc ? p.sensor(index_, c) : 0.0;
-      out.displacement_m[i] = adc_(x + noise_());
+      out.displacement_m[i] = adc_(x + next_noise());
       out.current_A[i] = c < nc ? p.coil_current(index_, c) : 0.0;
     }
     const int nm = nm_;
@@ -74,6 +87,9 @@ class SimBatch::Lane final : public loop::IoBackend {
   double dac_limit_, noise_rms_;
   plant::DelayLine delay_;
   plant::SensorNoise noise_;
+  static constexpr std::size_t kNoiseBlock = 1024;
+  std::array<double, kNoiseBlock> noise_buffer_{};
+  std::size_t noise_next_ = kNoiseBlock;
   plant::Adc adc_;
 };
 
