@@ -2,9 +2,10 @@
 // clock, all cores for the FRF campaign):
 //  - BM_FrfPoint: one stepped-sine point (4 experiments, 56,000 ticks);
 //  - BM_FrfCampaignDefault: the paper's full campaign (800 points, 44.8 M
-//    ticks, 74.7 min of rig time), goal <= 20 s on the 2-core machine;
+//    ticks, 74.7 min of rig time), batched (lanes:0) and dense (lanes:1);
+//    issue 18's goal: a real-time factor (counter rtf) of 1,000;
 //  - BM_Runup60s: a 60 s run-up to 10,000 rpm (600,000 ticks + settle/dwell),
-//    goal <= 1 s;
+//    issue 18's goal: rtf >= 100;
 //  - BM_ValidationFit: the kx/ki/delay fit to a 40-point measured FRF;
 //  - BM_FrfMethodAccuracy: stepped sine vs multisine at the same noise over
 //    the same band: rig time and RMS error against the exact FRF, reported
