@@ -2,15 +2,17 @@
 // clock, all cores for the FRF campaign):
 //  - BM_FrfPoint: one stepped-sine point (4 experiments, 56,000 ticks);
 //  - BM_FrfCampaignDefault: the paper's full campaign (800 points, 44.8 M
-//    ticks, 74.7 min of rig time), goal <= 20 s on the 2-core machine;
+//    ticks, 74.7 min of rig time), batched (lanes:0) and dense (lanes:1);
+//    issue 18's goal: a real-time factor (counter rtf) of 1,000;
 //  - BM_Runup60s: a 60 s run-up to 10,000 rpm (600,000 ticks + settle/dwell),
-//    goal <= 1 s;
+//    issue 18's goal: rtf >= 100;
 //  - BM_ValidationFit: the kx/ki/delay fit to a 40-point measured FRF;
 //  - BM_FrfMethodAccuracy: stepped sine vs multisine at the same noise over
 //    the same band: rig time and RMS error against the exact FRF, reported
 //    as counters; "equal accuracy" rig time = rig time x (error / reference
 //    error)^2, since the noise error falls as 1/sqrt(record length).
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include "numerics/campaign/frf_campaign.hpp"
 #include "numerics/campaign/rig_validation.hpp"
@@ -42,26 +44,46 @@ void BM_FrfPoint(benchmark::State& state) {
   campaign::FrfCampaignConfig c;
   c.frequencies_hz = {75.0};
   c.threads = 1;
+  c.lanes = 1;  // one point: the dense single-experiment path
   for (auto _ : state) benchmark::DoNotOptimize(campaign::run_frf_campaign(rig, c));
   state.counters["ticks"] = 56000;
 }
 BENCHMARK(BM_FrfPoint)->Unit(benchmark::kMillisecond);
 
+// lanes:0 is the default (batched, 8 points per modal plant step), lanes:1
+// the dense single-experiment path (one RigSession per point) it replaced.
+// rtf = rig time / wall time (the real-time factor). On a shared host the
+// workers get less than the cores, so also: cpu_s = the process's CPU time
+// (all threads) and rtf_per_core = rig time / cpu_s; on an idle host with
+// `threads` cores rtf approaches threads x rtf_per_core.
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 void BM_FrfCampaignDefault(benchmark::State& state) {
   const auto rig = paper_rig(0.5e-6);
   campaign::FrfCampaignConfig c;
   c.frequencies_hz = ident::frequency_grid(0.9, 721, 800, ident::Spacing::kLog);
-  double rig_time = 0;
+  c.lanes = static_cast<int>(state.range(0));
+  double rig_time = 0, cpu_s = 0;
   int threads = 0;
   for (auto _ : state) {
+    const double cpu0 = process_cpu_s();
     const auto r = campaign::run_frf_campaign(rig, c);
+    cpu_s += process_cpu_s() - cpu0;
     rig_time = r.rig_time_s;
     threads = r.threads;
   }
+  state.counters["cpu_s"] = cpu_s / static_cast<double>(state.iterations());
+  state.counters["rtf_per_core"] = rig_time * static_cast<double>(state.iterations()) / cpu_s;
   state.counters["rig_time_s"] = rig_time;
   state.counters["threads"] = threads;
+  state.counters["rtf"] = benchmark::Counter(rig_time * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_FrfCampaignDefault)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_FrfCampaignDefault)->Arg(0)->Arg(1)->ArgNames({"lanes"})->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
 void BM_Runup60s(benchmark::State& state) {
   campaign::SimRig rig = paper_rig();
@@ -71,6 +93,7 @@ void BM_Runup60s(benchmark::State& state) {
   double rig_time = 0;
   for (auto _ : state) rig_time = campaign::run_runup(rig, c).rig_time_s;
   state.counters["rig_time_s"] = rig_time;
+  state.counters["rtf"] = benchmark::Counter(rig_time * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Runup60s)->Unit(benchmark::kMillisecond)->UseRealTime();
 
