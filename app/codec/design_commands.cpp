@@ -312,8 +312,23 @@ struct GenericLqgRequest {
   std::set<std::string> include;  ///< "gains", "controllers"
 };
 
+// The design chain's size limit (docs/API.md): O(n^3) steps (Riccati, Lyapunov,
+// balancing, reduction, H-infinity norm) take ~20 s at 400 states on a 2-core
+// machine and grow 8x per doubling, so a larger plant is refused at once,
+// with the limit named, instead of running for an hour.
+constexpr Eigen::Index kMaxDesignStates = 500;
+constexpr Eigen::Index kMaxReduceStates = 1000;
+
+void check_size(const StateSpace& s, Eigen::Index limit, const char* field, const char* what) {
+  if (s.A.rows() > limit)
+    throw ConfigError(field, "has " + std::to_string(s.A.rows()) + " states; " + what + " takes at most " +
+                                 std::to_string(limit) + " (the O(n^3) chain would run for tens of minutes): reduce it "
+                                                         "first, e.g. amb reduce --system FILE --order N");
+}
+
 GenericLqgRequest generic_lqg_request(const json& req) {
   GenericLqgRequest g{state_space_from_json(req.at("plant"), "/plant"), {}, {}};
+  check_size(g.plant, kMaxDesignStates, "/plant", "design-lqg");
   LqgSpec& spec = g.spec;
   const auto n = g.plant.A.rows();
   if (req.contains("q_mod"))
@@ -417,6 +432,7 @@ ControllerFile generic_lqg_file(const GenericLqgRequest& g) {
 json reduce_command(const json& req) {
   if (!req.contains("system")) throw ConfigError("/system", "required: the continuous state space {A, B, C, D} to reduce");
   const StateSpace sys = state_space_from_json(req.at("system"), "/system");
+  check_size(sys, kMaxReduceStates, "/system", "reduce");
   const auto n = sys.A.rows();
   const std::string method = req.value("method", std::string("singular-perturbation"));
   if (method != "minimal" && !req.contains("order"))

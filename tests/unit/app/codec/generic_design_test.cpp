@@ -132,6 +132,22 @@ TEST(GenericLqg, ReducedOrderIsHonouredAndBoundedByTheOrder) {
   EXPECT_EQ(field_of("design-lqg", bad_gn), "/gn");
 }
 
+// A plant beyond the design chain's limit is refused at once, the limit named
+// (issue 14: 2,000 states ran for more than 15 minutes before).
+TEST(GenericLqg, APlantBeyondTheSizeLimitIsRefusedAtOnce) {
+  const Eigen::Index n = 2000;
+  const Mat A = -Mat::Identity(n, n);
+  const json big = {{"A", matrix_to_json(A)}, {"B", matrix_to_json(Mat::Ones(n, 1))}, {"C", matrix_to_json(Mat::Ones(1, n))}};
+  try {
+    run_design_command("design-lqg", {{"plant", big}, {"q", {{1}}}, {"r", {{1}}}, {"re", {{1}}}});
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "/plant");
+    EXPECT_NE(std::string(e.detail()).find("at most 500"), std::string::npos) << e.detail();
+  }
+  EXPECT_EQ(field_of("reduce-system", {{"system", big}, {"order", 6}}), "/system");
+}
+
 // reduce: a minimal realisation drops an unobservable state and keeps the
 // transfer function; singular perturbation keeps the DC gain; truncation
 // keeps D and stays within the 2 sum(discarded hsv) bound.
