@@ -40,7 +40,9 @@ async function spinFromPage(rpm) {
 
 test('Stop from the page ramps the speed down and sets the rotor down at rest', { timeout: 90000 }, async () => {
   await levitateFromPage();
-  await spinFromPage(1000);
+  // 3,000 rpm: a 3 s ramp at the default 1,000 rpm/s, so that a page on a loaded host (which showed the
+  // ramp ~0.7 s late at 1,000 rpm, and once only after set-down) still sees it while it runs.
+  await spinFromPage(3000);
   const start = await shownSpeed();
   await page.click('#cmd-stop');
   await page.waitForFunction(() => document.getElementById('rig-stop').dataset.stop === 'ramp', null, { timeout: 3000 });
