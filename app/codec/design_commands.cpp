@@ -238,8 +238,18 @@ json campbell_cl(const json& req) {
   json sreq = json::object();
   if (req.contains("speed_range")) sreq["speed_range"] = req.at("speed_range");
   const auto speeds = request_speeds(sreq);
-  const auto camp = rotor::closed_loop_campbell(rc.model, rc.loop, rc.pid, speeds, req.value("branches", 8));
+  rotor::LoopElements el;
+  if (req.contains("loop_elements")) {
+    const auto& e = req.at("loop_elements");
+    el = {e.value("delay", true), e.value("amplifier_lag", true), e.value("sensor_lag", true)};
+  }
+  const auto camp = branches_named([&] {
+    return rotor::closed_loop_campbell(rc.model, rc.loop, rc.pid, speeds, req.value("branches", 8),
+                                       req.value("basis_modes", 24), el);
+  });
   json cj = to_json(camp);
+  cj["loop_elements"] = {{"delay", el.delay}, {"amplifier_lag", el.amplifier_lag}, {"sensor_lag", el.sensor_lag}};
+  cj["basis_modes"] = req.value("basis_modes", 24);
   // Which plane moves most in each critical speed's mode: the orbit's major
   // semi-axis at the monitored planes, relative to the largest of them.
   const auto& mon = rc.model.monitor_nodes;

@@ -183,7 +183,8 @@ json run_model_command(const std::string& cmd, const json& req) {
     modes_json(m, modes_options(req), out);
   } else if (cmd == "campbell") {
     const Boundary b = boundary_of(req, Boundary::kSupported);
-    const auto c = campbell(m, b, request_speeds(req), req.value("branches", 8), req.value("basis_modes", 24));
+    const auto c = branches_named(
+        [&] { return campbell(m, b, request_speeds(req), req.value("branches", 8), req.value("basis_modes", 24)); });
     out["boundary"] = to_string(b);
     out["campbell"] = to_json(c);
   } else if (cmd == "unbalance") {

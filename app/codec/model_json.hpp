@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "rt/core/error.hpp"
 #include "rt/core/types.hpp"
 #include "numerics/model/analysis.hpp"
 #include "numerics/model/fem.hpp"
@@ -32,6 +33,18 @@ Mat matrix_from_json(const nlohmann::json& j, const std::string& field);
 nlohmann::json modes_to_json(const model::FemModel& m, const std::vector<model::DampedMode>& modes,
                              bool with_shapes);
 nlohmann::json to_json(const model::CampbellResult& c);
+
+/// Runs a Campbell computation, renaming the numerics' "/n_branches" error to
+/// the request's field "/branches" (the CLI and daemon requests name it so).
+template <class F>
+model::CampbellResult branches_named(F&& campbell_run) {
+  try {
+    return campbell_run();
+  } catch (const ConfigError& e) {
+    if (e.field() == "/n_branches") throw ConfigError("/branches", e.detail());
+    throw;
+  }
+}
 nlohmann::json to_json(const model::UnbalanceResponse& u, const std::vector<std::string>& names);
 nlohmann::json to_json(const model::ResponsePeak& p);
 

@@ -169,7 +169,13 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
       if (is_resonant(d) && osc.size() < nb + 4) osc.push_back(std::move(d));
     std::vector<int> assign(nb, -1);
     if (s == 0) {
-      for (size_t k = 0; k < nb && k < osc.size(); ++k) assign[k] = static_cast<int>(k);
+      // Branches are born at the first speed: asking for more than there are
+      // resonant modes there would return branches with no mode at any speed.
+      if (osc.size() < nb)
+        throw ConfigError("/n_branches", "asks for " + std::to_string(nb) + " branches, but the model has " +
+                                             std::to_string(osc.size()) + " resonant modes (zeta < 1/sqrt 2) at " +
+                                             std::to_string(speeds_rpm[0]) + " rpm");
+      for (size_t k = 0; k < nb; ++k) assign[k] = static_cast<int>(k);
     } else {
       // Greedy MAC assignment.
       std::vector<std::tuple<double, size_t, size_t>> pairs;

@@ -98,7 +98,9 @@ struct CampbellResult {
 
 /// Campbell diagram: `n_branches` lowest resonant modes (is_resonant) tracked over the
 /// given speeds (rpm, ascending). Throws ConfigError for an empty or
-/// non-ascending speed list.
+/// non-ascending speed list, and ConfigError("/n_branches") when fewer than
+/// n_branches modes are resonant at the first speed (a branch is born there;
+/// overdamped and real modes are never branches).
 /// basis_modes <= 0 means the complete basis (all modes: the full model).
 CampbellResult campbell(const FemModel& model, Boundary b, const std::vector<double>& speeds_rpm,
                         int n_branches, int basis_modes = 24);
@@ -109,7 +111,8 @@ CampbellResult campbell(const FemModel& model, Boundary b, const std::vector<dou
 /// `modes_at(omega_rad_s)` returns the modes at a speed (any order; only
 /// resonant ones, is_resonant, are tracked). A branch with no resonant match
 /// at a speed is NaN there; a critical speed is reported only between two
-/// speeds where its branch is resonant.
+/// speeds where its branch is resonant. ConfigError("/n_branches") when the
+/// first speed has fewer than n_branches resonant modes.
 CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branches,
                               const std::function<std::vector<DampedMode>(double)>& modes_at);
 

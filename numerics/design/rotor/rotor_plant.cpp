@@ -101,9 +101,12 @@ StateSpace pid_continuous(const std::vector<PidAxis>& axes) {
 namespace {
 
 // Command -> delay -> amplifier -> rotor (currents) -> sensor, for `n` channels;
-// the rotor is given with exactly n current inputs and n sensor outputs.
-StateSpace chain(const StateSpace& rotor, const DigitalLoop& l, Eigen::Index n, bool with_delay) {
-  StateSpace front = first_order_lag(l.amplifier_bandwidth_hz, n);
+// the rotor is given with exactly n current inputs and n sensor outputs. An
+// element left out is a unit gain (no states).
+StateSpace chain(const StateSpace& rotor, const DigitalLoop& l, Eigen::Index n, bool with_delay,
+                 const LoopElements& e = {}) {
+  const Mat I = Mat::Identity(n, n);
+  StateSpace front = e.amplifier_lag ? first_order_lag(l.amplifier_bandwidth_hz, n) : static_gain(I);
   if (with_delay) {
     const double tau = (l.computation_delay_samples + 0.5) * l.ts_s;
     StateSpace d = pade_delay(tau, l.pade_order);
@@ -111,7 +114,7 @@ StateSpace chain(const StateSpace& rotor, const DigitalLoop& l, Eigen::Index n, 
     for (Eigen::Index i = 1; i < n; ++i) dn = append(dn, d);
     front = series(dn, front);
   }
-  return series(series(front, rotor), first_order_lag(l.sensor_bandwidth_hz, n));
+  return series(series(front, rotor), e.sensor_lag ? first_order_lag(l.sensor_bandwidth_hz, n) : static_gain(I));
 }
 
 StateSpace current_to_sensor(const model::PlaneModel& pm) {
@@ -223,20 +226,20 @@ DiscreteStateSpace plant_at_speed(const model::FemModel& m, const DigitalLoop& l
 
 model::CampbellResult closed_loop_campbell(const model::FemModel& m, const DigitalLoop& l,
                                            const std::vector<PidAxis>& pid, const std::vector<double>& speeds_rpm,
-                                           int n_branches, int basis_modes) {
+                                           int n_branches, int basis_modes, const LoopElements& elements) {
   validate(l);
   const Eigen::Index na = static_cast<Eigen::Index>(m.amb_actuator_nodes.size());
   if (static_cast<Eigen::Index>(pid.size()) != na)
     throw ConfigError("/pid", "needs one PID per AMB (" + std::to_string(na) + ")");
-  const ProjectedRotor rotor(m, basis_modes);
+  const ProjectedRotor rotor(m, basis_modes > 0 ? basis_modes : 2 * m.n_nodes());
   const Eigen::Index nb = rotor.T.cols();
   std::vector<PidAxis> axes = pid;
   axes.insert(axes.end(), pid.begin(), pid.end());  // [1x, 2x, 1y, 2y]
   const StateSpace C = pid_continuous(axes);
   // State offset of the rotor inside chain(): delays then amplifiers.
-  const Eigen::Index n_front = 2 * na * l.pade_order + 2 * na;
+  const Eigen::Index n_front = (elements.delay ? 2 * na * l.pade_order : 0) + (elements.amplifier_lag ? 2 * na : 0);
   return model::track_campbell(speeds_rpm, n_branches, [&](double w) {
-    const StateSpace loop = feedback(chain(rotor.at(w), l, 2 * na, true), C, -1);
+    const StateSpace loop = feedback(chain(rotor.at(w), l, 2 * na, elements.delay, elements), C, -1);
     Eigen::EigenSolver<Mat> es(loop.A, true);
     if (es.info() != Eigen::Success) throw NumericError("closed_loop_campbell: eigensolver failed");
     std::vector<model::DampedMode> modes;

@@ -70,14 +70,28 @@ struct StabilisedPlant {
 };
 StabilisedPlant pid_stabilised(const PlanePlant& plant, const std::vector<PidAxis>& pid);
 
+/// Which parts of the digital loop a continuous closed-loop analysis keeps.
+/// Leaving one out makes it a unit gain: no amplifier lag = the current
+/// follows its command, no sensor lag = the sensor reads the displacement,
+/// no delay = the hold and the computation delay are gone. All three out
+/// leave the rotor with its PID alone.
+struct LoopElements {
+  bool delay = true;
+  bool amplifier_lag = true;
+  bool sensor_lag = true;
+};
+
 /// The Campbell diagram of the rotor in closed loop with its PID at speed
-/// (both planes, gyroscopics, amplifier, sensor, Pade delay): the paper's
-/// Fig. 9. `pid` has one entry per AMB; the same gains act in x and y.
-/// The rotor is projected on `basis_modes` undamped modes per plane.
+/// (both planes, gyroscopics, amplifier, sensor, Pade delay, as `elements`
+/// keeps them): the paper's Fig. 9. `pid` has one entry per AMB; the same
+/// gains act in x and y. The rotor is projected on `basis_modes` undamped
+/// modes per plane (<= 0: all of them). ConfigError("/n_branches") when
+/// fewer closed-loop modes than n_branches are resonant at the first speed
+/// (model::track_campbell).
 model::CampbellResult closed_loop_campbell(const model::FemModel& model, const DigitalLoop& loop,
                                            const std::vector<PidAxis>& pid,
                                            const std::vector<double>& speeds_rpm, int n_branches,
-                                           int basis_modes = 24);
+                                           int basis_modes = 24, const LoopElements& elements = {});
 
 /// The steady-state synchronous (1x) unbalance response of the rotor in
 /// closed loop with its PID, at each speed: the full FEM model at the

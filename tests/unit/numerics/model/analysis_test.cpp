@@ -525,7 +525,15 @@ TEST(CriticalSpeeds, OnlyResonantModesGiveCriticalSpeeds) {
   };
   std::vector<double> rpm;
   for (int k = 0; k <= 100; ++k) rpm.push_back(100.0 * k);
-  const auto c = track_campbell(rpm, 4, modes_at);
+  // Four branches asked of two resonant modes: an error naming the field,
+  // not two branches that never hold a mode.
+  try {
+    (void)track_campbell(rpm, 4, modes_at);
+    ADD_FAILURE() << "4 branches of 2 resonant modes did not throw";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "/n_branches");
+  }
+  const auto c = track_campbell(rpm, 2, modes_at);
   ASSERT_EQ(c.critical_speeds.size(), 2u);
   EXPECT_LT(rel(c.critical_speeds[0].speed_rpm, 3000.0 * std::sqrt(1 - 0.02 * 0.02)), 1e-9);
   EXPECT_LT(rel(c.critical_speeds[1].speed_rpm, 6000.0 * std::sqrt(1 - 0.69 * 0.69)), 1e-9);
@@ -533,10 +541,10 @@ TEST(CriticalSpeeds, OnlyResonantModesGiveCriticalSpeeds) {
   ASSERT_EQ(c.critical_speeds[0].shape.size(), 4);
   EXPECT_EQ(c.critical_speeds[0].shape(1), cdouble(1.0));
   EXPECT_EQ(c.critical_speeds[1].shape(3), cdouble(1.0));
-  // Only the two resonant modes are tracked; the other branches stay empty.
-  int tracked = 0;
-  for (const auto& b : c.branches) tracked += std::isfinite(b.freq_hz.front()) ? 1 : 0;
-  EXPECT_EQ(tracked, 2);
+  // Only the two resonant modes are tracked, each over the whole sweep.
+  ASSERT_EQ(c.branches.size(), 2u);
+  for (const auto& b : c.branches)
+    for (double f : b.freq_hz) EXPECT_TRUE(std::isfinite(f));
 }
 
 TEST(UnbalanceResponse, BadInputIsNamed) {

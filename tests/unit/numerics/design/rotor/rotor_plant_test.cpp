@@ -188,3 +188,69 @@ TEST(ClosedLoopUnbalance, NeedsOnePidPerAmb) {
 
 }  // namespace
 }  // namespace amb::design::rotor
+
+namespace amb::design::rotor {
+namespace {
+
+// Smallest singular value of the closed loop's dynamic stiffness at s, in a
+// scaled form of order one: with the amplifier, sensor and delay left out,
+// the loop is the projected rotor with the continuous PID alone,
+//   Z(s) = s^2 Mr + s (Cr + W Gr) + Kr + Bq H(s) Cq,  H = kp + ki/s + kd s wf/(s + wf),
+// (u = -H y, f = ki u; Mr = I for the mass-normalised basis), and a closed-loop
+// pole is a root of det Z. Scaled by S = diag(1/sqrt(max(Kr_jj, |s|^2))) so each
+// row is O(1) and sigma_min measures the relative distance to singularity.
+double loop_singularity(const model::FemModel& m, const Mat& T, const std::vector<PidAxis>& pid, double w,
+                        cdouble s) {
+  const auto b = model::Boundary::kAmbLevitated;
+  const Mat Mr = T.transpose() * m.M * T, Kr = T.transpose() * m.K(b) * T;
+  const Mat Dr = T.transpose() * (m.C(b) + w * m.G) * T;
+  const Mat Bq = T.transpose() * m.amb_current_input(), Cq = m.displacement_output(m.amb_sensor_nodes) * T;
+  const Eigen::Index na = static_cast<Eigen::Index>(pid.size());
+  CMat H = CMat::Zero(2 * na, 2 * na);
+  for (Eigen::Index c = 0; c < 2 * na; ++c) {
+    const auto& p = pid[static_cast<size_t>(c % na)];
+    const double wf = 2 * kPi * p.derivative_cutoff_hz;
+    H(c, c) = p.kp + p.ki / s + p.kd * s * wf / (s + wf);
+  }
+  CMat Z = s * s * Mr.cast<cdouble>() + s * Dr.cast<cdouble>() + Kr.cast<cdouble>() +
+           Bq.cast<cdouble>() * H * Cq.cast<cdouble>();
+  Vec sc(Z.rows());
+  for (Eigen::Index j = 0; j < sc.size(); ++j) sc(j) = 1.0 / std::sqrt(std::max(std::abs(Kr(j, j)), std::norm(s)));
+  Z = sc.asDiagonal() * Z * sc.asDiagonal();
+  Eigen::JacobiSVD<CMat> svd(Z);
+  return svd.singularValues().minCoeff();
+}
+
+// campbell-cl's loop elements: with the amplifier lag, the sensor lag and the
+// delay left out, every branch point is a pole of the rotor with the PID
+// alone, checked on det Z(s) = 0 built from the FEM matrices and the PID's
+// transfer function (no state-space interconnection). The scaled sigma_min
+// moves about one for one with a relative pole error (the lags move the poles
+// by ~0.6 % and give ~1e-2), and its own rounding floor here is ~5e-8 (moving
+// a pole by 1e-9 relative leaves it unchanged): 1e-6 is 20x the floor and
+// means the poles agree to ~1e-6 relative. With the elements kept (the
+// default), the same check must fail by far (> 1e-4).
+TEST(ClosedLoopCampbell, WithoutLagsAndDelayThePolesAreThoseOfTheRotorWithItsPidAlone) {
+  const auto m = model::assemble(model::paper_rig());
+  const auto pid = paper_rig_pid();
+  const std::vector<double> rpm = {1000.0, 6000.0};
+  const Mat T = model::pseudo_modal_basis(m, model::Boundary::kAmbLevitated, 24);
+  auto worst_and_best = [&](const LoopElements& el) {
+    const auto c = closed_loop_campbell(m, paper_rig_loop(), pid, rpm, 6, 24, el);
+    double worst = 0, best = 1e300;
+    for (const auto& br : c.branches)
+      for (size_t k = 0; k < rpm.size(); ++k) {
+        if (!std::isfinite(br.freq_hz[k])) continue;
+        const double wd = 2 * kPi * br.freq_hz[k], z = br.zeta[k], wn = wd / std::sqrt(1 - z * z);
+        const double sv = loop_singularity(m, T, pid, rpm_to_rad_s(rpm[k]), cdouble(-z * wn, wd));
+        worst = std::max(worst, sv);
+        best = std::min(best, sv);
+      }
+    return std::pair<double, double>{worst, best};
+  };
+  EXPECT_LT(worst_and_best({false, false, false}).first, 1e-6);
+  EXPECT_GT(worst_and_best({}).second, 1e-4);
+}
+
+}  // namespace
+}  // namespace amb::design::rotor
