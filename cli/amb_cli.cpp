@@ -42,6 +42,9 @@ commands (model core):
               paper PID); weighted least squares with 95 % intervals, correlation and the parameters
               the data cannot determine (request: parameters, measured, measurements, pid|controller)
   reduce      per-plane modal state-space model, paper Eq. 4 (--modes N, --zeta Z, --force-at POS_M)
+  static      static deflection under gravity and point loads, on bearings (supported) or levitated
+              (amb-levitated: each AMB's force, static current and kx, ki at that operating point)
+              (--gravity GX:GY, --load POS_M:FX_N:FY_N repeatable, --setpoint actuator|sensor)
 
 commands (controller design; request: schema/design_request.schema.json):
   design-pid  the PID controller file with its checks (--kp --ki --kd apply to every AMB)
@@ -181,6 +184,16 @@ void apply_option(const std::vector<std::string>& args, size_t& i, CommandLine& 
     json u = {{"position_m", number(p[0], a)}, {"mass_eccentricity_kg_m", number(p[1], a)}};
     if (p.size() == 3) u["phase_deg"] = number(p[2], a);
     over["unbalance"].push_back(u);
+  } else if (a == "--gravity") {
+    const auto p = split(value(), ':');
+    if (p.size() != 2) throw UsageError("--gravity takes GX:GY (m/s^2)");
+    over["gravity_m_s2"] = {number(p[0], a), number(p[1], a)};
+  } else if (a == "--load") {
+    const auto p = split(value(), ':');
+    if (p.size() != 3) throw UsageError("--load takes POS_M:FX_N:FY_N");
+    over["loads"].push_back({{"position_m", number(p[0], a)}, {"force_n", {number(p[1], a), number(p[2], a)}}});
+  } else if (a == "--setpoint") {
+    over["amb_setpoint"] = value();
   } else if (a == "--op-range") {
     const auto p = split(value(), ':');
     if (p.size() != 2) throw UsageError("--op-range takes MIN:MAX");

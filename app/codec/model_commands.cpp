@@ -1,5 +1,6 @@
 #include "app/codec/model_commands.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <utility>
@@ -9,6 +10,7 @@
 #include "numerics/model/fem.hpp"
 #include "numerics/model/presets.hpp"
 #include "numerics/model/reduction.hpp"
+#include "numerics/model/statics.hpp"
 #include "numerics/model/updating.hpp"
 #include "app/codec/calibration_json.hpp"
 #include "app/codec/model_json.hpp"
@@ -20,7 +22,7 @@ using nlohmann::json;
 using namespace amb::model;
 
 const std::vector<std::string>& model_command_names() {
-  static const std::vector<std::string> names = {"preset", "modes", "campbell", "unbalance", "update", "reduce"};
+  static const std::vector<std::string> names = {"preset", "modes", "campbell", "unbalance", "update", "reduce", "static"};
   return names;
 }
 
@@ -107,8 +109,10 @@ UnbalanceOptions unbalance_options(const json& req, const FemModel& m) {
   for (size_t i = 0; i < ju.size(); ++i) {
     const auto& u = ju[i];
     const std::string f = "/unbalance/" + std::to_string(i);
-    o.unbalance.push_back({node_of(m, u.at("position_m").get<double>(), f + "/position_m"),
-                           u.at("mass_eccentricity_kg_m").get<double>(), u.value("phase_deg", 0.0) * kPi / 180.0});
+    const double z = u.at("position_m").get<double>();
+    (void)m.load_point(z, f + "/position_m");  // on the shaft
+    o.unbalance.push_back(
+        Unbalance::at(z, u.at("mass_eccentricity_kg_m").get<double>(), u.value("phase_deg", 0.0) * kPi / 180.0));
   }
   o.speeds_rpm = request_speeds(req);
   if (req.contains("operating_range_rpm")) {
@@ -118,6 +122,25 @@ UnbalanceOptions unbalance_options(const json& req, const FemModel& m) {
       throw ConfigError("/operating_range_rpm/1", "must be greater than the minimum");
   }
   return o;
+}
+
+// Where the unbalance acts: the mesh is split there (a node of its own, so the
+// load is exact, not snapped to the nearest node nor spread by shape functions
+// over an element whose inertia then moves with it); checked on the shaft
+// with the request's pointer before meshing.
+std::vector<double> unbalance_positions(const json& req, const RotorDescription& rotor) {
+  std::vector<double> z;
+  if (!req.contains("unbalance")) return z;
+  const double L = rotor.length_m();
+  const auto& ju = req.at("unbalance");
+  for (size_t i = 0; i < ju.size(); ++i) {
+    const double p = ju[i].at("position_m").get<double>();
+    if (!(p >= 0 && p <= L + 1e-12))
+      throw ConfigError("/unbalance/" + std::to_string(i) + "/position_m",
+                        "position " + std::to_string(p) + " m is outside the shaft [0, " + std::to_string(L) + "] m");
+    z.push_back(p);
+  }
+  return z;
 }
 
 void unbalance_json(const RotorDescription& rotor, const FemModel& m, const UnbalanceOptions& o, json& out) {
@@ -131,6 +154,14 @@ void unbalance_json(const RotorDescription& rotor, const FemModel& m, const Unba
   const auto& speeds = o.speeds_rpm;
   const auto u = unbalance_response(m, o.boundary, speeds, o.unbalance, nodes);
   out["boundary"] = to_string(o.boundary);
+  out["unbalance_applied"] = json::array();
+  const auto own_mesh = mesh_node_positions(rotor);
+  for (const auto& ub : o.unbalance) {
+    json a = to_json(m, m.load_point(*ub.position_m));
+    a["mesh_split"] = std::none_of(own_mesh.begin(), own_mesh.end(),
+                                   [&](double z) { return std::abs(z - *ub.position_m) < 1e-9; });
+    out["unbalance_applied"].push_back(a);
+  }
   out["response"] = to_json(u, names);
   const auto [op_min, op_max] = o.operating_range_rpm.value_or(std::pair<double, double>{0.0, speeds.back()});
   json peaks = json::array();
@@ -170,13 +201,66 @@ void reduce_json(const FemModel& m, const PlaneModelOptions& o, json& out) {
   out["state_space"] = to_json(pm.ss);
 }
 
+StaticOptions static_options(const json& req) {
+  StaticOptions o;
+  o.boundary = boundary_of(req, Boundary::kSupported);
+  if (req.contains("gravity_m_s2")) {
+    o.gravity_x_m_s2 = req.at("gravity_m_s2")[0].get<double>();
+    o.gravity_y_m_s2 = req.at("gravity_m_s2")[1].get<double>();
+  }
+  if (req.contains("loads"))
+    for (const auto& l : req.at("loads"))
+      o.loads.push_back({l.at("position_m").get<double>(), l.at("force_n")[0].get<double>(),
+                         l.at("force_n")[1].get<double>()});
+  if (req.value("amb_setpoint", std::string("actuator")) == "sensor") o.setpoint = AmbSetpoint::kSensor;
+  return o;
+}
+
+json axis_json(const AmbAxisPoint& p) {
+  return {{"force_n", p.force_n}, {"displacement_m", p.displacement_m}, {"current_a", p.current_a},
+          {"kx_n_m", p.kx_n_m}, {"ki_n_a", p.ki_n_a}};
+}
+
+// The static deflection at every node and the monitor planes, where each load
+// acted, and per AMB (levitated) the operating point of each axis.
+void static_json(const RotorDescription& rotor, const FemModel& m, const StaticOptions& o, json& out) {
+  const StaticResult s = static_deflection(rotor, m, o);
+  out["boundary"] = to_string(o.boundary);
+  out["gravity_m_s2"] = {o.gravity_x_m_s2, o.gravity_y_m_s2};
+  out["weight_n"] = {s.weight_x_n, s.weight_y_n};
+  json x = json::array(), y = json::array();
+  for (int n = 0; n < m.n_nodes(); ++n) {
+    x.push_back(s.q(m.dof_x(n)));
+    y.push_back(s.q(m.dof_y(n)));
+  }
+  out["deflection"] = {{"z_m", m.node_z_m}, {"x_m", x}, {"y_m", y}};
+  out["planes"] = json::array();
+  for (size_t k = 0; k < m.monitor_nodes.size(); ++k) {
+    const int n = m.monitor_nodes[k];
+    out["planes"].push_back({{"name", rotor.monitor_planes[k].name}, {"x_m", s.q(m.dof_x(n))}, {"y_m", s.q(m.dof_y(n))}});
+  }
+  out["loads_applied"] = json::array();
+  for (const auto& p : s.load_points) out["loads_applied"].push_back(to_json(m, p));
+  if (o.boundary != Boundary::kAmbLevitated) return;
+  out["amb_setpoint"] = o.setpoint == AmbSetpoint::kSensor ? "sensor" : "actuator";
+  out["ambs"] = json::array();
+  for (size_t a = 0; a < s.ambs.size(); ++a) {
+    const auto& p = s.ambs[a];
+    const double worst = std::max(std::abs(p.x.current_a), std::abs(p.y.current_a));
+    out["ambs"].push_back({{"name", rotor.ambs[a].name}, {"law", p.magnet_law ? "magnet" : "linear"},
+                           {"bias_current_a", p.bias_current_a}, {"x", axis_json(p.x)}, {"y", axis_json(p.y)},
+                           {"within_amplifier_limit", worst <= rotor.ambs[a].max_current_a},
+                           {"within_bias", !p.magnet_law || worst < p.bias_current_a}});
+  }
+}
+
 }  // namespace
 
 json run_model_command(const std::string& cmd, const json& req) {
   validate_schema("model_request", req);
   const RotorDescription rotor = request_rotor(req);
   if (cmd == "preset") return to_json(rotor);
-  const FemModel m = assemble(rotor);
+  const FemModel m = assemble(rotor, cmd == "unbalance" ? unbalance_positions(req, rotor) : std::vector<double>{});
   json out;
   out["model"] = model_summary(m);
   if (cmd == "modes") {
@@ -196,6 +280,8 @@ json run_model_command(const std::string& cmd, const json& req) {
     const CalibrationRequest cr = calibration_request(req, rotor, b);
     out["boundary"] = to_string(b);
     out["update"] = to_json(calibration::calibrate(rotor, cr.parameters, cr.measurements, cr.options), cr.measurements);
+  } else if (cmd == "static") {
+    static_json(rotor, m, static_options(req), out);
   } else if (cmd == "reduce") {
     reduce_json(m, reduce_options(req, m), out);
   } else {

@@ -329,6 +329,20 @@ json to_json(const CampbellResult& c) {
   return j;
 }
 
+json to_json(const FemModel& m, const LoadPoint& p) {
+  if (p.node >= 0)
+    return {{"position_m", p.z_m}, {"applied", "node"}, {"node", p.node},
+            {"node_z_m", m.node_z_m[static_cast<size_t>(p.node)]}};
+  const int l = m.elements[static_cast<size_t>(p.element)].node_left;
+  return {{"position_m", p.z_m},
+          {"applied", "shape-functions"},
+          {"element", p.element},
+          {"nodes", {l, l + 1}},
+          {"nodes_z_m", {m.node_z_m[static_cast<size_t>(l)], m.node_z_m[static_cast<size_t>(l + 1)]}},
+          {"xi", p.xi},
+          {"weights", {p.weights(0), p.weights(1), p.weights(2), p.weights(3)}}};
+}
+
 json to_json(const UnbalanceResponse& u, const std::vector<std::string>& names) {
   json j;
   j["speeds_rpm"] = u.speeds_rpm;

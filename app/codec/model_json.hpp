@@ -33,6 +33,9 @@ Mat matrix_from_json(const nlohmann::json& j, const std::string& field);
 nlohmann::json modes_to_json(const model::FemModel& m, const std::vector<model::DampedMode>& modes,
                              bool with_shapes);
 nlohmann::json to_json(const model::CampbellResult& c);
+/// Where a load was applied: {position_m, applied: "node", node, node_z_m} or
+/// {position_m, applied: "shape-functions", element, nodes: [l, r], nodes_z_m, xi, weights}.
+nlohmann::json to_json(const model::FemModel& m, const model::LoadPoint& p);
 
 /// Runs a Campbell computation, renaming the numerics' "/n_branches" error to
 /// the request's field "/branches" (the CLI and daemon requests name it so).

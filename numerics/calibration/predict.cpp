@@ -75,13 +75,6 @@ void predict_frf(const model::FemModel& m, const std::vector<Measurement>& ms, c
   }
 }
 
-int nearest_node(const model::FemModel& m, double z, const std::string& field) {
-  if (z < -1e-12 || z > m.node_z_m.back() + 1e-12) throw ConfigError(field, "position is outside the shaft");
-  const auto it = std::min_element(m.node_z_m.begin(), m.node_z_m.end(),
-                                   [z](double a, double b) { return std::abs(a - z) < std::abs(b - z); });
-  return static_cast<int>(it - m.node_z_m.begin());
-}
-
 void predict_ratios(const model::FemModel& m, const std::vector<Measurement>& ms, const Options& o,
                     std::vector<Prediction>& out) {
   const int planes = static_cast<int>(m.monitor_nodes.size());
@@ -92,16 +85,18 @@ void predict_ratios(const model::FemModel& m, const std::vector<Measurement>& ms
       if (p < 0 || p >= planes)
         throw ConfigError(ms[j].field, "monitor plane " + std::to_string(p) + " does not exist (the rotor has " +
                                            std::to_string(planes) + ")");
-    int node = 0;
+    model::Unbalance ub{0, 1e-5, 0.0};
     if (a->unbalance_position_m) {
-      node = nearest_node(m, *a->unbalance_position_m, ms[j].field + "/unbalance_position_m");
+      // At its true position (through the element's shape functions between nodes).
+      (void)m.load_point(*a->unbalance_position_m, ms[j].field + "/unbalance_position_m");
+      ub = model::Unbalance::at(*a->unbalance_position_m, 1e-5);
     } else if (!m.disk_nodes.empty()) {
-      node = m.disk_nodes.front();
+      ub.node = m.disk_nodes.front();
     } else {
       throw ConfigError(ms[j].field + "/unbalance_position_m", "required: the rotor has no disk");
     }
-    const auto u = design::rotor::closed_loop_unbalance_response(m, o.loop, pid_at_ts(o), {a->speed_rpm},
-                                                                 {{node, 1e-5, 0.0}}, m.monitor_nodes);
+    const auto u = design::rotor::closed_loop_unbalance_response(m, o.loop, pid_at_ts(o), {a->speed_rpm}, {ub},
+                                                                 m.monitor_nodes);
     const auto& row = u.response.front();
     const double ref = row[static_cast<size_t>(a->reference_plane)].major_m;
     if (ref > 0) out[j] = {true, row[static_cast<size_t>(a->plane)].major_m / ref};

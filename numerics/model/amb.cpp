@@ -38,4 +38,24 @@ AmbLinearisation amb_gains(const Amb& a) {
   return lin;
 }
 
+AmbLinearisation linearise_at(const AmbLinearisation& lin, double x, double i) {
+  AmbLinearisation out = lin;
+  const double k = lin.k_force_n_m2_a2, g0 = lin.nominal_gap_m, i0 = lin.bias_current_a;
+  const double gm = g0 - x, gp = g0 + x;
+  out.kx_n_m = 2 * k * ((i0 + i) * (i0 + i) / (gm * gm * gm) + (i0 - i) * (i0 - i) / (gp * gp * gp));
+  out.ki_n_a = 2 * k * ((i0 + i) / (gm * gm) + (i0 - i) / (gp * gp));
+  return out;
+}
+
+double current_for_force(const AmbLinearisation& lin, double x, double f) {
+  const double k = lin.k_force_n_m2_a2, g0 = lin.nominal_gap_m, i0 = lin.bias_current_a;
+  const double a = 1.0 / ((g0 - x) * (g0 - x)), b = 1.0 / ((g0 + x) * (g0 + x));
+  // (a - b) i^2 + 2 i0 (a + b) i + (a - b) i0^2 - f/k = 0; B > 0, root near 0:
+  // i = -2C / (B + sqrt(B^2 - 4AC)).
+  const double A = a - b, B = 2 * i0 * (a + b), C = A * i0 * i0 - f / k;
+  const double disc = B * B - 4 * A * C;
+  if (!(disc >= 0)) throw NumericError("current_for_force: no current gives this force at this gap");
+  return -2 * C / (B + std::sqrt(disc));
+}
+
 }  // namespace amb::model

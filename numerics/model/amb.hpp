@@ -45,4 +45,17 @@ double magnet_force(const AmbLinearisation& lin, double x_m, double i_a);
 /// magnet. (Validation guarantees one of the two.)
 AmbLinearisation amb_gains(const Amb& amb);
 
+/// The law linearised at an operating point (x, i) instead of (0, 0):
+///   kx = df/dx = 2k [(i0 + i)^2/(g0 - x)^3 + (i0 - i)^2/(g0 + x)^3],
+///   ki = df/di = 2k [(i0 + i)/(g0 - x)^2 + (i0 - i)/(g0 + x)^2],
+/// so at x = 0 a static current i raises kx by (1 + i^2/i0^2) and leaves ki.
+/// Needs the magnet (k_force_n_m2_a2 > 0); |x| < g0.
+AmbLinearisation linearise_at(const AmbLinearisation& lin, double x_m, double i_a);
+
+/// The control current that makes the magnet law give force f at x: the root
+/// nearer zero of the quadratic a (i0 + i)^2 - b (i0 - i)^2 = f/k, a = 1/(g0-x)^2,
+/// b = 1/(g0+x)^2 (in a cancellation-free form; at x = 0 it is f/ki exactly).
+/// NumericError when no real root exists (|f| beyond what the bias allows).
+double current_for_force(const AmbLinearisation& lin, double x_m, double force_n);
+
 }  // namespace amb::model

@@ -252,10 +252,18 @@ OrbitResponse orbit(cdouble x, cdouble y) {
 CVec unbalance_force(const FemModel& m, const std::vector<Unbalance>& unb, double w) {
   const cdouble I(0.0, 1.0);
   CVec F = CVec::Zero(m.n_dof());
-  for (const auto& u : unb) {
+  for (size_t i = 0; i < unb.size(); ++i) {
+    const auto& u = unb[i];
+    const std::string f = "/unbalance/" + std::to_string(i);
+    LoadPoint p;
+    if (u.position_m) {
+      p = m.load_point(*u.position_m, f + "/position_m");
+    } else {
+      if (u.node < 0 || u.node >= m.n_nodes()) throw ConfigError(f + "/node", "no such node");
+      p.node = u.node;
+    }
     const cdouble fx = u.mass_eccentricity_kg_m * w * w * std::exp(I * u.phase_rad);
-    F(m.dof_x(u.node)) += fx;
-    F(m.dof_y(u.node)) += -I * fx;
+    m.add_point_force(p, fx, -I * fx, F);
   }
   return F;
 }
@@ -265,9 +273,7 @@ UnbalanceResponse unbalance_response(const FemModel& m, Boundary b, const std::v
   for (size_t i = 0; i < speeds_rpm.size(); ++i)
     if (!(speeds_rpm[i] >= 0) || !std::isfinite(speeds_rpm[i]))
       throw ConfigError("/speeds_rpm/" + std::to_string(i), "must be a finite speed >= 0");
-  for (size_t i = 0; i < unb.size(); ++i)
-    if (unb[i].node < 0 || unb[i].node >= m.n_nodes())
-      throw ConfigError("/unbalance/" + std::to_string(i) + "/node", "no such node");
+  (void)unbalance_force(m, unb, 0.0);  // nodes and positions checked before any solve
   for (size_t i = 0; i < nodes.size(); ++i)
     if (nodes[i] < 0 || nodes[i] >= m.n_nodes())
       throw ConfigError("/nodes/" + std::to_string(i), "no such node");

@@ -125,11 +125,21 @@ DampedMode make_mode(const FemModel& model, cdouble eigenvalue, CVec displacemen
 /// out in the global DOF order (n_dof x 2 modes_per_plane).
 Mat pseudo_modal_basis(const FemModel& model, Boundary b, int modes_per_plane);
 
-/// Unbalance m*e [kg m] at a node, angular position phase_rad at t = 0.
+/// Unbalance m*e [kg m] at a node, angular position phase_rad at t = 0. With
+/// position_m it acts at that axial position instead (node is then -1, see
+/// at()): on the node there, or between nodes through the element's shape
+/// functions (FemModel::load_point), never snapped to a node. The simulated
+/// rig (rt/plant) takes node-based unbalances only; node -1 is refused there
+/// as "no such node", never read as node 0.
 struct Unbalance {
   int node = 0;
   double mass_eccentricity_kg_m = 0;
   double phase_rad = 0;
+  std::optional<double> position_m = std::nullopt;
+
+  static Unbalance at(double position_m, double mass_eccentricity_kg_m, double phase_rad = 0.0) {
+    return {-1, mass_eccentricity_kg_m, phase_rad, position_m};
+  }
 };
 
 struct OrbitResponse {
@@ -150,7 +160,9 @@ struct UnbalanceResponse {
 OrbitResponse orbit(cdouble x, cdouble y);
 
 /// The complex force amplitudes of the unbalance at spin speed omega [rad/s],
-/// n_dof: F_x = m e W^2 e^{i phase}, F_y = -i F_x (a force turning with the rotor).
+/// n_dof: F_x = m e W^2 e^{i phase}, F_y = -i F_x (a force turning with the rotor),
+/// at the node or through the shape functions at position_m. ConfigError
+/// ("/unbalance/<i>/node" or ".../position_m") for a node or position off the model.
 CVec unbalance_force(const FemModel& model, const std::vector<Unbalance>& unbalance, double omega_rad_s);
 
 /// Steady-state synchronous response: (K - W^2 M + i W (C + W G)) Q = F with

@@ -53,6 +53,35 @@ int FemModel::node_at(double z, const std::string& field) const {
   throw ConfigError(field, "no node at z = " + std::to_string(z) + " m");
 }
 
+LoadPoint FemModel::load_point(double z, const std::string& field) const {
+  const double L = node_z_m.empty() ? 0.0 : node_z_m.back();
+  if (node_z_m.empty() || !std::isfinite(z) || z < -1e-12 || z > L + 1e-12)
+    throw ConfigError(field, "position " + std::to_string(z) + " m is outside the shaft [0, " + std::to_string(L) +
+                                 "] m");
+  LoadPoint p;
+  p.z_m = z;
+  for (int i = 0; i < n_nodes(); ++i)
+    if (std::abs(node_z_m[static_cast<size_t>(i)] - z) < 1e-9) {
+      p.node = i;
+      p.weights(0) = 1.0;
+      return p;
+    }
+  for (size_t e = 0; e < elements.size(); ++e) {
+    const double a = node_z_m[static_cast<size_t>(elements[e].node_left)];
+    const double le = elements[e].length_m;
+    if (z > a && z < a + le) {
+      const double x = (z - a) / le, x2 = x * x, x3 = x2 * x, phi = elements[e].shear_parameter;
+      p.element = static_cast<int>(e);
+      p.xi = x;
+      p.weights << 1 - 3 * x2 + 2 * x3 + phi * (1 - x), le * (x - 2 * x2 + x3 + phi * (x - x2) / 2),
+          3 * x2 - 2 * x3 + phi * x, le * (-x2 + x3 - phi * (x - x2) / 2);
+      p.weights /= 1 + phi;
+      return p;
+    }
+  }
+  throw ConfigError(field, "no element holds z = " + std::to_string(z) + " m");
+}
+
 Mat FemModel::K(Boundary b) const {
   switch (b) {
     case Boundary::kFreeFree: return K_struct;
@@ -121,9 +150,11 @@ void add_gyro(Mat& G, const FemModel& m, int left, const Eigen::Matrix4d& gp) {
     }
 }
 
-std::vector<double> mesh_nodes(const RotorDescription& r) {
-  // Mandatory breakpoints: section boundaries and every feature position.
+std::vector<double> mesh_nodes(const RotorDescription& r, const std::vector<double>& extra = {}) {
+  // Mandatory breakpoints: section boundaries, every feature position and the
+  // caller's extra nodes (loads placed on a node of their own).
   std::vector<double> br{0.0};
+  br.insert(br.end(), extra.begin(), extra.end());
   double z = 0.0;
   for (const auto& s : r.sections) br.push_back(z += s.length_m);
   for (const auto& d : r.disks) br.push_back(d.position_m);
@@ -218,6 +249,7 @@ void add_shaft_elements(const RotorDescription& r, FemModel& m) {
         circle_area(el.stiffness_outer_d_m, el.stiffness_inner_d_m),
         circle_inertia(el.stiffness_outer_d_m, el.stiffness_inner_d_m), rhoA, rhoI,
         r.shear_deformation, r.rotary_inertia);
+    el.shear_parameter = em.shear_parameter;
     add_both_planes(m.M, m, e, em.M_translational + em.M_rotary);
     add_both_planes(m.K_struct, m, e, em.K);
     // Gyroscopics are physical whatever the rotary-inertia switch says for M;
@@ -380,10 +412,15 @@ int nearest_node(const std::vector<double>& node_z_m, double z, const std::strin
   return static_cast<int>(best);
 }
 
-FemModel assemble(const RotorDescription& r) {
+FemModel assemble(const RotorDescription& r, const std::vector<double>& extra_nodes_m) {
   validate(r);
+  const double L = r.length_m();
+  for (size_t i = 0; i < extra_nodes_m.size(); ++i)
+    if (!std::isfinite(extra_nodes_m[i]) || extra_nodes_m[i] < -1e-12 || extra_nodes_m[i] > L + 1e-12)
+      throw ConfigError("/extra_nodes_m/" + std::to_string(i), "position is outside the shaft [0, " +
+                                                                    std::to_string(L) + "] m");
   FemModel m;
-  m.node_z_m = mesh_nodes(r);
+  m.node_z_m = mesh_nodes(r, extra_nodes_m);
   allocate_matrices(m);
   add_shaft_elements(r, m);
   add_disks(r, m);

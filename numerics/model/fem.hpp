@@ -72,6 +72,30 @@ struct Element {
   double rotary_per_length_kg_m = 0.0;   ///< rho I (shaft + sleeve)
   int section = 0;
   int sleeve = -1;
+  double shear_parameter = 0.0;  ///< Phi of the element (0: Euler-Bernoulli)
+};
+
+/// Where a point load at z acts on the mesh. At a node (within 1e-9 m) it
+/// acts on that node's displacement DOF. Between nodes it acts on the four
+/// per-plane DOFs [w1, t1, w2, t2] of the element holding z through the
+/// element's shape functions at xi = (z - z1)/L: the consistent load of
+/// virtual work, f_i = N_i(xi) F. The shape functions are those the
+/// Timoshenko element is built from (interdependent interpolation: w cubic,
+/// exact static solutions of the element; Friswell et al. 2010 sec. 5.4.5,
+/// Reddy 1997), with Phi the element's shear parameter,
+///   N1 = (1 - 3 xi^2 + 2 xi^3 + Phi (1 - xi)) / (1 + Phi)
+///   N2 = L (xi - 2 xi^2 + xi^3 + Phi (xi - xi^2)/2) / (1 + Phi)
+///   N3 = (3 xi^2 - 2 xi^3 + Phi xi) / (1 + Phi)
+///   N4 = L (-xi^2 + xi^3 - Phi (xi - xi^2)/2) / (1 + Phi),
+/// which reduce to the cubic Hermite functions for Phi = 0. Because they
+/// solve the element's static equations exactly, a static point load
+/// between nodes gives the nodal displacements of a mesh with a node there.
+struct LoadPoint {
+  double z_m = 0.0;
+  int node = -1;     ///< the node z sits on, or -1 (between nodes)
+  int element = -1;  ///< the element holding z when between nodes
+  double xi = 0.0;   ///< (z - z_left) / L in that element
+  Eigen::Vector4d weights = Eigen::Vector4d::Zero();  ///< N(xi) on [w1, t1, w2, t2]
 };
 
 /// The assembled model. Matrices are n_dof x n_dof, DOF order as above.
@@ -100,6 +124,27 @@ struct FemModel {
   /// Node exactly at z (within 1e-9 m); throws ConfigError(field) if none.
   [[nodiscard]] int node_at(double z_m, const std::string& field = "") const;
 
+  /// Where a point load at z acts (see LoadPoint); ConfigError(field) when z
+  /// is outside the shaft.
+  [[nodiscard]] LoadPoint load_point(double z_m, const std::string& field = "") const;
+  /// The consistent nodal load of a transverse force (fx, fy) at a load point,
+  /// added into a global load vector (n_dof) in place.
+  template <class V, class S>
+  void add_point_force(const LoadPoint& p, S fx, S fy, V& F) const {
+    if (p.node >= 0) {
+      F(dof_x(p.node)) += fx;
+      F(dof_y(p.node)) += fy;
+      return;
+    }
+    const int l = elements[static_cast<size_t>(p.element)].node_left;
+    const int ix[4] = {dof_x(l), dof_tx(l), dof_x(l + 1), dof_tx(l + 1)};
+    const int iy[4] = {dof_y(l), dof_ty(l), dof_y(l + 1), dof_ty(l + 1)};
+    for (int k = 0; k < 4; ++k) {
+      F(ix[k]) += p.weights(k) * fx;
+      F(iy[k]) += p.weights(k) * fy;
+    }
+  }
+
   [[nodiscard]] Mat K(Boundary b) const;
   [[nodiscard]] Mat C(Boundary b) const;
   /// Force input matrix of the AMB currents, n_dof x (2 n_amb), columns
@@ -124,7 +169,10 @@ std::vector<double> mesh_node_positions(const RotorDescription& r);
 int nearest_node(const std::vector<double>& node_z_m, double z, const std::string& field);
 
 /// Mesh and assemble. Validates the description first (ConfigError).
-FemModel assemble(const RotorDescription& rotor);
+/// `extra_nodes_m` are further mesh breakpoints (e.g. where a load acts, so it
+/// sits on a node of its own: the mesh is split there, the element that held
+/// it becomes two); ConfigError("/extra_nodes_m/<i>") outside the shaft.
+FemModel assemble(const RotorDescription& rotor, const std::vector<double>& extra_nodes_m = {});
 
 /// Undamped planar modes of the x-plane block (the y plane is identical for
 /// isotropic supports): K_x phi = w^2 M_x phi, sorted ascending; w < 0 is

@@ -8,6 +8,9 @@
 #include "app/codec/design_commands.hpp"
 #include "app/codec/model_commands.hpp"
 #include "app/codec/model_json.hpp"
+#include "numerics/model/analysis.hpp"
+#include "numerics/model/fem.hpp"
+#include "numerics/model/presets.hpp"
 #include "numerics/model/rotor.hpp"
 #include "rt/core/error.hpp"
 
@@ -107,6 +110,88 @@ TEST(CampbellCl, BasisModesAndLoopElementsAreOptions) {
   const json out = run_design_command("campbell-cl", bare);
   EXPECT_FALSE(out.at("campbell").at("loop_elements").at("amplifier_lag").get<bool>());
   EXPECT_GT(std::abs(first_forward(out) / base - 1), 1e-3);
+}
+
+// Unbalance off the nodes (issue 15 must-show): `amb unbalance` with 1e-5 kg m
+// at 0.31 m on the paper rig meshed at 25 mm (no node there) equals the
+// numerics' response of the same rotor meshed with a node at 0.31 m (a
+// monitor plane there; the unbalance on that node), at the three planes,
+// 0..10,000 rpm on bearings, to 1e-6 of each plane's peak. The command splits
+// the mesh at the unbalance, so the two models are the same mesh and agree to
+// rounding (measured ~1e-15); the output says so (applied on a node of its
+// own, mesh_split). Snapped to the nearest node, as before, they would differ
+// by more than 1e-3 (analysis_test).
+TEST(UnbalanceCommand, OffNodeUnbalanceEqualsAMeshWithANodeThere) {
+  model::RotorDescription rig = model::paper_rig();
+  rig.sections[0].elements = 24;
+  ASSERT_EQ(model::assemble(rig).load_point(0.31).node, -1);
+  const json out = run_model_command(
+      "unbalance", {{"rotor", to_json(rig)},
+                    {"boundary", "supported"},
+                    {"unbalance", {{{"position_m", 0.31}, {"mass_eccentricity_kg_m", 1e-5}, {"phase_deg", 20.0}}}},
+                    {"speed_range", {{"from_rpm", 0}, {"to_rpm", 10000}, {"count", 101}}}});
+  const json& applied = out.at("unbalance_applied").at(0);
+  EXPECT_EQ(applied.at("applied"), "node");
+  EXPECT_TRUE(applied.at("mesh_split").get<bool>());
+  EXPECT_NEAR(applied.at("node_z_m").get<double>(), 0.31, 1e-12);
+
+  model::RotorDescription ref = rig;
+  ref.monitor_planes.push_back({"at-unbalance", 0.31});
+  const model::FemModel m = model::assemble(ref);
+  std::vector<double> rpm;
+  for (int k = 0; k <= 100; ++k) rpm.push_back(100.0 * k);
+  const std::vector<int> planes(m.monitor_nodes.begin(), m.monitor_nodes.begin() + 3);
+  const auto r = model::unbalance_response(m, model::Boundary::kSupported, rpm,
+                                           {{m.node_at(0.31), 1e-5, 20.0 * kPi / 180.0}}, planes);
+  const auto& jp = out.at("response").at("planes");
+  ASSERT_EQ(jp.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    const auto major = jp[k].at("orbit_major_m").get<std::vector<double>>();
+    const auto ax = jp[k].at("amplitude_x_m").get<std::vector<double>>();
+    double peak = 0, err = 0;
+    for (size_t s = 0; s < rpm.size(); ++s) peak = std::max(peak, r.response[s][k].major_m);
+    for (size_t s = 0; s < rpm.size(); ++s) {
+      err = std::max(err, std::abs(major[s] - r.response[s][k].major_m));
+      err = std::max(err, std::abs(ax[s] - std::abs(r.response[s][k].x)));
+    }
+    EXPECT_LT(err / peak, 1e-6) << jp[k].at("name");
+  }
+  // Off the shaft: named.
+  EXPECT_EQ(field_of([&] {
+              run_model_command("unbalance", {{"preset", "paper-rig"},
+                                              {"unbalance", {{{"position_m", 0.7}, {"mass_eccentricity_kg_m", 1e-5}}}}});
+            }),
+            "/unbalance/0/position_m");
+}
+
+// `amb static` on the paper rig levitated: per AMB the force, the static
+// current and kx, ki at the operating point; the currents carry the weight
+// (sum of ki i over the AMBs plus the coupling spring equals the rotor's
+// weight, to 1e-9: the same balance as statics_test, through the JSON), and
+// a point load is reported where it acted (between nodes: shape functions).
+TEST(StaticCommand, LevitatedPaperRigReportsTheOperatingPoint) {
+  const json out = run_model_command(
+      "static", {{"preset", "paper-rig"}, {"boundary", "amb-levitated"},
+                 {"loads", {{{"position_m", 0.31}, {"force_n", {0.0, -1.0}}}}}});
+  ASSERT_EQ(out.at("ambs").size(), 2u);
+  double carried = 0;
+  for (const auto& a : out.at("ambs")) {
+    EXPECT_EQ(a.at("law"), "magnet");
+    EXPECT_TRUE(a.at("within_bias").get<bool>());
+    const auto& y = a.at("y");
+    EXPECT_GT(y.at("current_a").get<double>(), 0.0);  // lifting: y up
+    carried += y.at("force_n").get<double>();
+  }
+  const auto& d = out.at("deflection");
+  const auto z = d.at("z_m").get<std::vector<double>>();
+  const auto yq = d.at("y_m").get<std::vector<double>>();
+  ASSERT_EQ(z.front(), 0.0);  // the coupling node
+  const double coupling = -2.0e4 * yq.front();
+  const double weight = -out.at("weight_n")[1].get<double>() + 1.0;
+  EXPECT_LT(std::abs(carried + coupling - weight) / weight, 1e-9);
+  EXPECT_EQ(out.at("loads_applied")[0].at("applied"), "shape-functions");
+  EXPECT_EQ(field_of([&] { run_model_command("static", {{"preset", "paper-rig"}, {"boundary", "free-free"}}); }),
+            "/boundary");
 }
 
 }  // namespace

@@ -566,3 +566,99 @@ TEST(UnbalanceResponse, BadInputIsNamed) {
 
 }  // namespace
 }  // namespace amb::model
+
+#include "numerics/model/presets.hpp"
+
+namespace amb::model {
+namespace {
+
+// The paper rig on a 25 mm mesh (24 elements before the splits at features;
+// each stretch between features in elements of at most 25 mm): 0.31 m falls
+// in the element [0.300, 0.322].
+RotorDescription rig_on_25mm_mesh() {
+  RotorDescription r = paper_rig();
+  r.sections[0].elements = 24;
+  return r;
+}
+
+// Unbalance off the nodes through the shape functions (no mesh split): 1e-5
+// kg m at 0.31 m on the 25 mm mesh against the same rotor meshed with a node
+// at 0.31 m (a monitor plane there: a breakpoint of the mesh, so the
+// stretch between the disk at 0.300 m and the sensor at 0.455 m is divided
+// anew, 1 + 6 elements instead of 7 of 22 mm), at the three monitor planes, 0..10,000 rpm on
+// bearings (Supported). Static loads are exact (the shape functions solve
+// the element's static equations): nodal displacements agree to 1e-10
+// (measured 3e-12, a solve's rounding on K of condition ~1e8). Dynamically
+// they are not: the element's own inertia between the nodes is what a node
+// at the load resolves, an error that grows as W^4 below the first mode
+// (measured 3e-10 at 1000 rpm, 6e-8 at 3000 rpm) and peaks at 3.9e-6 of the
+// plane's largest amplitude at the first resonance (amplified by
+// 1/(2 zeta), zeta 0.005). Meshing the two rotors differently costs 1e-6 on
+// its own (an unbalance at 0.30 m, a node of both: 9.8e-7). So 1e-5 here;
+// the `unbalance` command splits the mesh at the unbalance instead (exact:
+// model_commands_test). Snapping to the nearest node (0.30 m, what the
+// command did before) misses by more than 1e-3.
+TEST(UnbalanceOffNodes, ShapeFunctionsAgreeWithAMeshWithANodeThere) {
+  const RotorDescription coarse = rig_on_25mm_mesh();
+  RotorDescription split = coarse;
+  split.monitor_planes.push_back({"at-unbalance", 0.31});
+  const FemModel a = assemble(coarse), b = assemble(split);
+  const LoadPoint p = a.load_point(0.31);
+  ASSERT_EQ(p.node, -1);  // really between nodes
+  EXPECT_NEAR(a.node_z_m[static_cast<size_t>(a.elements[static_cast<size_t>(p.element)].node_left)], 0.300, 1e-12);
+  // Static: exact nodal displacements.
+  Vec Fa = Vec::Zero(a.n_dof()), Fb = Vec::Zero(b.n_dof());
+  a.add_point_force(p, 1.0, 0.0, Fa);
+  b.add_point_force(b.load_point(0.31), 1.0, 0.0, Fb);
+  const Vec qa = a.K(Boundary::kSupported).lu().solve(Fa), qb = b.K(Boundary::kSupported).lu().solve(Fb);
+  for (int n : a.monitor_nodes)
+    EXPECT_LT(rel(qa(a.dof_x(n)), qb(b.dof_x(b.node_at(a.node_z_m[static_cast<size_t>(n)])))), 1e-10) << n;
+  // Dynamic: the unbalance response.
+  std::vector<double> rpm;
+  for (int k = 0; k <= 100; ++k) rpm.push_back(100.0 * k);
+  const auto ra = unbalance_response(a, Boundary::kSupported, rpm, {Unbalance::at(0.31, 1e-5, 0.3)}, a.monitor_nodes);
+  std::vector<int> b_planes(b.monitor_nodes.begin(), b.monitor_nodes.begin() + 3);
+  const auto rb = unbalance_response(b, Boundary::kSupported, rpm, {{b.node_at(0.31), 1e-5, 0.3}}, b_planes);
+  const auto snapped = unbalance_response(a, Boundary::kSupported, rpm, {{a.node_at(0.30), 1e-5, 0.3}}, a.monitor_nodes);
+  for (size_t k = 0; k < 3; ++k) {
+    double peak = 0, err = 0, err_snapped = 0;
+    for (size_t s = 0; s < rpm.size(); ++s) peak = std::max(peak, rb.response[s][k].major_m);
+    for (size_t s = 0; s < rpm.size(); ++s) {
+      const auto& x = ra.response[s][k];
+      const auto& y = rb.response[s][k];
+      err = std::max(err, std::abs(x.x - y.x) + std::abs(x.y - y.y));
+      const auto& z = snapped.response[s][k];
+      err_snapped = std::max(err_snapped, std::abs(z.x - y.x) + std::abs(z.y - y.y));
+    }
+    EXPECT_LT(err / peak, 1e-5) << "plane " << k;
+    EXPECT_GT(err_snapped / peak, 1e-3) << "plane " << k;
+  }
+}
+
+// The shape functions themselves: they interpolate (weight 1 on the node's
+// displacement at a node, the two ends' weights sum to 1 between nodes, as
+// a rigid translation must), and a position off the shaft is named.
+TEST(UnbalanceOffNodes, LoadPointsInterpolateAndAreChecked) {
+  const FemModel m = assemble(rig_on_25mm_mesh());
+  for (double z : {0.31, 0.2, 0.5999}) {
+    const LoadPoint p = m.load_point(z);
+    if (p.node >= 0) continue;
+    EXPECT_NEAR(p.weights(0) + p.weights(2), 1.0, 1e-14) << z;
+    // A rigid rotation about z: w = (z_node - z) theta, slopes theta; the load
+    // vector's virtual work must be w(z) = 0 for it.
+    const auto& el = m.elements[static_cast<size_t>(p.element)];
+    const double z1 = m.node_z_m[static_cast<size_t>(el.node_left)], z2 = z1 + el.length_m;
+    EXPECT_NEAR(p.weights(0) * (z1 - z) + p.weights(1) + p.weights(2) * (z2 - z) + p.weights(3), 0.0, 1e-14) << z;
+  }
+  const LoadPoint at = m.load_point(0.300);
+  EXPECT_EQ(at.node, m.node_at(0.300));
+  try {
+    (void)unbalance_force(m, {Unbalance::at(0.7, 1e-5)}, 100.0);
+    ADD_FAILURE() << "0.7 m on a 0.6 m shaft did not throw";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "/unbalance/0/position_m");
+  }
+}
+
+}  // namespace
+}  // namespace amb::model
