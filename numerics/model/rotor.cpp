@@ -29,6 +29,9 @@ void positive(double v, const std::string& field) {
 void non_negative(double v, const std::string& field) {
   if (!(v >= 0.0) || !std::isfinite(v)) throw ConfigError(field, "must be a finite number >= 0");
 }
+void finite(double v, const std::string& field) {
+  if (!std::isfinite(v)) throw ConfigError(field, "must be a finite number");
+}
 void on_shaft(double z, double length, const std::string& field) {
   if (!std::isfinite(z) || z < -1e-12 || z > length + 1e-12)
     throw ConfigError(field, "position " + std::to_string(z) + " m is outside the shaft [0, " +
@@ -131,8 +134,11 @@ void validate(const RotorDescription& r) {
     if (a.ki_n_a) positive(*a.ki_n_a, f + "/ki_n_a");
     positive(a.touchdown_clearance_m, f + "/touchdown_clearance_m");
     positive(a.max_current_a, f + "/max_current_a");
-    non_negative(a.equivalent_stiffness_n_m, f + "/equivalent_stiffness_n_m");
-    non_negative(a.equivalent_damping_ns_m, f + "/equivalent_damping_ns_m");
+    // A controlled AMB's net stiffness and damping may be negative (a
+    // controller softer than kx, or with phase lag at the frequency of
+    // interest): a physical linearisation, only required finite.
+    finite(a.equivalent_stiffness_n_m, f + "/equivalent_stiffness_n_m");
+    finite(a.equivalent_damping_ns_m, f + "/equivalent_damping_ns_m");
   }
   for (size_t i = 0; i < r.monitor_planes.size(); ++i)
     on_shaft(r.monitor_planes[i].position_m, L, idx("monitor_planes", i) + "/position_m");

@@ -116,7 +116,10 @@ struct Amb {
   /// The controlled AMB seen as a linear bearing (an AMB under PD control
   /// behaves as a spring and damper, paper section 3): net stiffness (the
   /// controller's minus kx) and damping, used by Boundary::kSupported, where
-  /// the AMB open-loop stiffness is not added separately. 0 = none.
+  /// the AMB open-loop stiffness is not added separately. 0 = none. Either
+  /// may be negative (a controller softer than kx, or one whose phase lag
+  /// gives negative damping): a physical linearisation, only finiteness is
+  /// checked.
   double equivalent_stiffness_n_m = 0.0;
   double equivalent_damping_ns_m = 0.0;
 };

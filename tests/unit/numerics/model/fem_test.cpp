@@ -26,6 +26,7 @@
 
 #include "rt/core/error.hpp"
 #include "numerics/model/fem.hpp"
+#include "numerics/model/presets.hpp"
 #include "numerics/model/rotor.hpp"
 
 namespace amb::model {
@@ -573,6 +574,42 @@ TEST(FemBadInput, EachBadFieldIsNamedByItsJsonPointer) {
     auto r = valid_rotor();
     c.mutate(r);
     EXPECT_EQ(field_of(r), c.field) << c.what;
+  }
+}
+
+}  // namespace
+}  // namespace amb::model
+
+namespace amb::model {
+namespace {
+
+// Negative equivalent stiffness and damping are accepted (issue 15): a PD
+// softer than kx nets a negative spring. On a rigid translation t (1 on
+// every x DOF) the shaft's bending stiffness and damping vanish, so t' K t
+// and t' C t at the supported boundary are the supports' own sums: the two
+// AMBs' -1e5 N/m and -20 N s/m plus the coupling's 2e4 N/m and 5 N s/m
+// (1e-9 relative: sums of ~1e2 terms of size up to ~1e9). The lowest planar
+// mode is then unstable (negative signed omega). NaN is still refused.
+TEST(NegativeEquivalents, AreAcceptedAndActAsNegativeSprings) {
+  RotorDescription r = paper_rig();
+  for (auto& a : r.ambs) {
+    a.equivalent_stiffness_n_m = -1e5;
+    a.equivalent_damping_ns_m = -20.0;
+  }
+  const FemModel m = assemble(r);
+  Vec t = Vec::Zero(m.n_dof());
+  for (int n = 0; n < m.n_nodes(); ++n) t(m.dof_x(n)) = 1.0;
+  const double ktt = t.dot(m.K(Boundary::kSupported) * t);
+  const double ctt = t.dot((m.C(Boundary::kSupported) - m.C_struct) * t);
+  EXPECT_LT(std::abs(ktt - (-2e5 + 2e4)) / 1.8e5, 1e-9);
+  EXPECT_LT(std::abs(ctt - (-40.0 + 5.0)) / 35.0, 1e-9);
+  EXPECT_LT(planar_modes(m, Boundary::kSupported).omega_rad_s(0), 0.0);
+  r.ambs[1].equivalent_damping_ns_m = std::nan("");
+  try {
+    validate(r);
+    ADD_FAILURE() << "NaN accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "/ambs/1/equivalent_damping_ns_m");
   }
 }
 
