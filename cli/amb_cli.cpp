@@ -32,7 +32,8 @@ const char* kUsage = R"(usage: amb COMMAND [options]
 
 commands (model core):
   preset      print a preset rotor description (--preset paper-rig | paper-rig-nominal)
-  modes       natural frequencies and modes (--boundary, --speed-rpm, --count, --shapes)
+  modes       natural frequencies and modes (--boundary, --speed-rpm, --count, --shapes; --torsional adds
+              the torsional and axial frequencies, apart)
   campbell    Campbell diagram and critical speeds (--speeds FROM:TO:N, --branches, --basis)
   unbalance   steady-state unbalance response, API 684 AF and separation margin
               (--unbalance POS_M:ME_KGM[:PHASE_DEG] repeatable, --speeds, --op-range MIN:MAX)
@@ -168,6 +169,7 @@ void apply_option(const std::vector<std::string>& args, size_t& i, CommandLine& 
   else if (a == "--speed-rpm") over["speed_rpm"] = number(value(), a);
   else if (a == "--count") over["count"] = static_cast<int>(number(value(), a));
   else if (a == "--shapes") over["shapes"] = true;
+  else if (a == "--torsional") over["torsional_axial"] = true;
   else if (a == "--branches") over["branches"] = static_cast<int>(number(value(), a));
   else if (a == "--basis") over["basis_modes"] = static_cast<int>(number(value(), a));
   else if (a == "--modes") over["n_modes"] = static_cast<int>(number(value(), a));

@@ -11,6 +11,7 @@
 #include "numerics/model/presets.hpp"
 #include "numerics/model/reduction.hpp"
 #include "numerics/model/statics.hpp"
+#include "numerics/model/torsion.hpp"
 #include "numerics/model/updating.hpp"
 #include "app/codec/calibration_json.hpp"
 #include "app/codec/model_json.hpp"
@@ -73,11 +74,25 @@ struct ModesOptions {
   double speed_rpm = 0.0;
   int count = 10;
   bool shapes = false;
+  bool torsional_axial = false;
 };
 
 ModesOptions modes_options(const json& req) {
   return {boundary_of(req, Boundary::kFreeFree), req.value("speed_rpm", 0.0), req.value("count", 10),
-          req.value("shapes", false)};
+          req.value("shapes", false), req.value("torsional_axial", false)};
+}
+
+// The torsional and axial modes, apart from the lateral ones (their own
+// models on the same mesh; the coupling's torsional/axial springs included).
+void torsional_axial_json(const RotorDescription& rotor, int count, json& out) {
+  const auto t = torsional_axial_modes(assemble_torsional_axial(rotor));
+  auto hz = [count](const Vec& w) {
+    json a = json::array();
+    for (Eigen::Index j = 0; j < w.size() && j < count; ++j) a.push_back(w(j) / (2 * kPi));
+    return a;
+  };
+  out["torsional_hz"] = hz(t.torsional_rad_s);
+  out["axial_hz"] = hz(t.axial_rad_s);
 }
 
 void modes_json(const FemModel& m, const ModesOptions& o, json& out) {
@@ -264,7 +279,9 @@ json run_model_command(const std::string& cmd, const json& req) {
   json out;
   out["model"] = model_summary(m);
   if (cmd == "modes") {
-    modes_json(m, modes_options(req), out);
+    const ModesOptions o = modes_options(req);
+    modes_json(m, o, out);
+    if (o.torsional_axial) torsional_axial_json(rotor, o.count, out);
   } else if (cmd == "campbell") {
     const Boundary b = boundary_of(req, Boundary::kSupported);
     const auto c = branches_named(

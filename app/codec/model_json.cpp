@@ -85,6 +85,8 @@ RotorDescription rotor_from_json(const json& j, const std::string& prefix) {
     get(c, "k_rotational_nm_rad", x.k_rotational_nm_rad);
     get(c, "c_translational_ns_m", x.c_translational_ns_m);
     get(c, "c_rotational_nms_rad", x.c_rotational_nms_rad);
+    get(c, "k_torsional_nm_rad", x.k_torsional_nm_rad);
+    get(c, "k_axial_n_m", x.k_axial_n_m);
     r.coupling = x;
   }
   if (j.contains("bearings"))
@@ -178,7 +180,9 @@ json to_json(const RotorDescription& r) {
                      {"k_translational_n_m", r.coupling->k_translational_n_m},
                      {"k_rotational_nm_rad", r.coupling->k_rotational_nm_rad},
                      {"c_translational_ns_m", r.coupling->c_translational_ns_m},
-                     {"c_rotational_nms_rad", r.coupling->c_rotational_nms_rad}};
+                     {"c_rotational_nms_rad", r.coupling->c_rotational_nms_rad},
+                     {"k_torsional_nm_rad", r.coupling->k_torsional_nm_rad},
+                     {"k_axial_n_m", r.coupling->k_axial_n_m}};
   j["bearings"] = json::array();
   for (const auto& b : r.bearings)
     j["bearings"].push_back({{"name", b.name}, {"position_m", b.position_m}, {"kxx", b.kxx}, {"kxy", b.kxy},

@@ -120,6 +120,8 @@ void validate(const RotorDescription& r) {
     non_negative(r.coupling->k_rotational_nm_rad, "/coupling/k_rotational_nm_rad");
     non_negative(r.coupling->c_translational_ns_m, "/coupling/c_translational_ns_m");
     non_negative(r.coupling->c_rotational_nms_rad, "/coupling/c_rotational_nms_rad");
+    non_negative(r.coupling->k_torsional_nm_rad, "/coupling/k_torsional_nm_rad");
+    non_negative(r.coupling->k_axial_n_m, "/coupling/k_axial_n_m");
   }
   for (size_t i = 0; i < r.bearings.size(); ++i)
     on_shaft(r.bearings[i].position_m, L, idx("bearings", i) + "/position_m");

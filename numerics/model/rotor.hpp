@@ -79,6 +79,10 @@ struct Coupling {
   double k_rotational_nm_rad = 0.0;
   double c_translational_ns_m = 0.0;
   double c_rotational_nms_rad = 0.0;
+  /// Torsional and axial stiffness to the drive (the torsional/axial model,
+  /// numerics/model/torsion.hpp; not part of the lateral matrices).
+  double k_torsional_nm_rad = 0.0;
+  double k_axial_n_m = 0.0;
 };
 
 /// A linear bearing (or a controlled AMB's equivalent): force on the shaft

@@ -194,5 +194,29 @@ TEST(StaticCommand, LevitatedPaperRigReportsTheOperatingPoint) {
             "/boundary");
 }
 
+// Negative equivalent stiffness passes the rotor schema (it had minimum 0):
+// the supported paper rig with -1e5 N/m per AMB has unstable rigid modes,
+// reported as negative frequencies.
+TEST(RotorJson, NegativeEquivalentStiffnessPassesTheSchema) {
+  json rotor = to_json(model::paper_rig());
+  for (auto& a : rotor.at("ambs")) a["equivalent_stiffness_n_m"] = -1e5;
+  const json out = run_model_command("modes", {{"rotor", rotor}, {"boundary", "supported"}, {"count", 2}});
+  EXPECT_LT(out.at("undamped_planar_hz")[0].get<double>(), 0.0);
+}
+
+// modes with torsional_axial: the torsional and axial frequencies, apart from
+// the lateral ones, and the coupling's torsional spring in the rotor JSON
+// reaches them (a stiffer drive raises the first torsional mode).
+TEST(ModesCommand, TorsionalAndAxialFrequenciesAreReportedApart) {
+  json rotor = to_json(model::paper_rig());
+  const json free = run_model_command("modes", {{"rotor", rotor}, {"torsional_axial", true}, {"count", 3}});
+  ASSERT_EQ(free.at("torsional_hz").size(), 3u);
+  ASSERT_EQ(free.at("axial_hz").size(), 3u);
+  EXPECT_TRUE(free.contains("undamped_planar_hz"));
+  rotor["coupling"]["k_torsional_nm_rad"] = 50.0;
+  const json held = run_model_command("modes", {{"rotor", rotor}, {"torsional_axial", true}, {"count", 3}});
+  EXPECT_GT(held.at("torsional_hz")[0].get<double>(), free.at("torsional_hz")[0].get<double>() + 1.0);
+}
+
 }  // namespace
 }  // namespace amb::codec
