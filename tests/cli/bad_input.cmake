@@ -44,3 +44,19 @@ if(NOT rc EQUAL 2)
 endif()
 amb_run(out err rc modes --boundary sideways)
 expect_contains("${err}" "\"pointer\": \"/boundary\"" "bad boundary")
+
+# Issue 15: more Campbell branches than the model has resonant modes is an
+# error naming the field, not null branches.
+amb_run(out err rc campbell --preset paper-rig --boundary supported --speeds 0:1000:3 --branches 100 --basis 8)
+if(NOT rc EQUAL 2)
+  message(FATAL_ERROR "100 branches of 16 modes: expected exit 2, got ${rc}\n${out}${err}")
+endif()
+expect_contains("${err}" "\"pointer\": \"/branches\"" "too many branches")
+
+# The static analysis runs from the command line: the AMBs' operating point.
+amb_run(out err rc static --preset paper-rig --boundary amb-levitated --load 0.31:0:-1)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "static: expected exit 0, got ${rc}\n${err}")
+endif()
+expect_contains("${out}" "\"current_a\"" "static current")
+expect_contains("${out}" "\"shape-functions\"" "load between nodes")
