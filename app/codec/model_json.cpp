@@ -85,6 +85,8 @@ RotorDescription rotor_from_json(const json& j, const std::string& prefix) {
     get(c, "k_rotational_nm_rad", x.k_rotational_nm_rad);
     get(c, "c_translational_ns_m", x.c_translational_ns_m);
     get(c, "c_rotational_nms_rad", x.c_rotational_nms_rad);
+    get(c, "k_torsional_nm_rad", x.k_torsional_nm_rad);
+    get(c, "k_axial_n_m", x.k_axial_n_m);
     r.coupling = x;
   }
   if (j.contains("bearings"))
@@ -178,7 +180,9 @@ json to_json(const RotorDescription& r) {
                      {"k_translational_n_m", r.coupling->k_translational_n_m},
                      {"k_rotational_nm_rad", r.coupling->k_rotational_nm_rad},
                      {"c_translational_ns_m", r.coupling->c_translational_ns_m},
-                     {"c_rotational_nms_rad", r.coupling->c_rotational_nms_rad}};
+                     {"c_rotational_nms_rad", r.coupling->c_rotational_nms_rad},
+                     {"k_torsional_nm_rad", r.coupling->k_torsional_nm_rad},
+                     {"k_axial_n_m", r.coupling->k_axial_n_m}};
   j["bearings"] = json::array();
   for (const auto& b : r.bearings)
     j["bearings"].push_back({{"name", b.name}, {"position_m", b.position_m}, {"kxx", b.kxx}, {"kxy", b.kxy},
@@ -327,6 +331,20 @@ json to_json(const CampbellResult& c) {
     j["critical_speeds"].push_back(
         {{"branch", s.branch}, {"speed_rpm", s.speed_rpm}, {"freq_hz", s.freq_hz}, {"whirl", to_string(s.whirl)}});
   return j;
+}
+
+json to_json(const FemModel& m, const LoadPoint& p) {
+  if (p.node >= 0)
+    return {{"position_m", p.z_m}, {"applied", "node"}, {"node", p.node},
+            {"node_z_m", m.node_z_m[static_cast<size_t>(p.node)]}};
+  const int l = m.elements[static_cast<size_t>(p.element)].node_left;
+  return {{"position_m", p.z_m},
+          {"applied", "shape-functions"},
+          {"element", p.element},
+          {"nodes", {l, l + 1}},
+          {"nodes_z_m", {m.node_z_m[static_cast<size_t>(l)], m.node_z_m[static_cast<size_t>(l + 1)]}},
+          {"xi", p.xi},
+          {"weights", {p.weights(0), p.weights(1), p.weights(2), p.weights(3)}}};
 }
 
 json to_json(const UnbalanceResponse& u, const std::vector<std::string>& names) {

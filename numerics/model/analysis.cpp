@@ -169,7 +169,13 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
       if (is_resonant(d) && osc.size() < nb + 4) osc.push_back(std::move(d));
     std::vector<int> assign(nb, -1);
     if (s == 0) {
-      for (size_t k = 0; k < nb && k < osc.size(); ++k) assign[k] = static_cast<int>(k);
+      // Branches are born at the first speed: asking for more than there are
+      // resonant modes there would return branches with no mode at any speed.
+      if (osc.size() < nb)
+        throw ConfigError("/n_branches", "asks for " + std::to_string(nb) + " branches, but the model has " +
+                                             std::to_string(osc.size()) + " resonant modes (zeta < 1/sqrt 2) at " +
+                                             std::to_string(speeds_rpm[0]) + " rpm");
+      for (size_t k = 0; k < nb; ++k) assign[k] = static_cast<int>(k);
     } else {
       // Greedy MAC assignment.
       std::vector<std::tuple<double, size_t, size_t>> pairs;
@@ -246,10 +252,18 @@ OrbitResponse orbit(cdouble x, cdouble y) {
 CVec unbalance_force(const FemModel& m, const std::vector<Unbalance>& unb, double w) {
   const cdouble I(0.0, 1.0);
   CVec F = CVec::Zero(m.n_dof());
-  for (const auto& u : unb) {
+  for (size_t i = 0; i < unb.size(); ++i) {
+    const auto& u = unb[i];
+    const std::string f = "/unbalance/" + std::to_string(i);
+    LoadPoint p;
+    if (u.position_m) {
+      p = m.load_point(*u.position_m, f + "/position_m");
+    } else {
+      if (u.node < 0 || u.node >= m.n_nodes()) throw ConfigError(f + "/node", "no such node");
+      p.node = u.node;
+    }
     const cdouble fx = u.mass_eccentricity_kg_m * w * w * std::exp(I * u.phase_rad);
-    F(m.dof_x(u.node)) += fx;
-    F(m.dof_y(u.node)) += -I * fx;
+    m.add_point_force(p, fx, -I * fx, F);
   }
   return F;
 }
@@ -259,9 +273,7 @@ UnbalanceResponse unbalance_response(const FemModel& m, Boundary b, const std::v
   for (size_t i = 0; i < speeds_rpm.size(); ++i)
     if (!(speeds_rpm[i] >= 0) || !std::isfinite(speeds_rpm[i]))
       throw ConfigError("/speeds_rpm/" + std::to_string(i), "must be a finite speed >= 0");
-  for (size_t i = 0; i < unb.size(); ++i)
-    if (unb[i].node < 0 || unb[i].node >= m.n_nodes())
-      throw ConfigError("/unbalance/" + std::to_string(i) + "/node", "no such node");
+  (void)unbalance_force(m, unb, 0.0);  // nodes and positions checked before any solve
   for (size_t i = 0; i < nodes.size(); ++i)
     if (nodes[i] < 0 || nodes[i] >= m.n_nodes())
       throw ConfigError("/nodes/" + std::to_string(i), "no such node");
