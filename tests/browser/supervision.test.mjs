@@ -45,10 +45,17 @@ test('Stop from the page ramps the speed down and sets the rotor down at rest', 
   await spinFromPage(3000);
   const start = await shownSpeed();
   await page.click('#cmd-stop');
-  await page.waitForFunction(() => document.getElementById('rig-stop').dataset.stop === 'ramp', null, { timeout: 3000 });
-  const rampText = await page.textContent('#rig-stop');
-  const s1 = await shownSpeed();
-  const life1 = await lifecycle();
+  // What the page shows at the moment it shows the ramp, read in that same evaluation: a ramp of a few
+  // seconds can end between two separate reads on a loaded host (CI: 'ramp' seen, then 'none' read).
+  const seen = await (await page.waitForFunction(() => {
+    const st = document.getElementById('rig-stop');
+    if (st.dataset.stop !== 'ramp') return null;
+    return { text: st.textContent, speed: Number(document.getElementById('rig-speed').textContent),
+      life: document.getElementById('rig-lifecycle').dataset.lifecycle };
+  }, null, { timeout: 3000 })).jsonValue();
+  const rampText = seen.text;
+  const s1 = seen.speed;
+  const life1 = seen.life;
   await shot(page, 'rig-stop-ramp');
   await page.waitForTimeout(300);
   const s2 = await shownSpeed();
