@@ -34,7 +34,8 @@ from ambd_client import Daemon, wait_until  # noqa: E402
 
 JSON = {"Content-Type": "application/json"}  # on every POST, bodyless ones too
 # A campaign of 40 points at the paper's record length on one thread: long enough to kill in the middle.
-RESUMABLE = {"kind": "frf", "params": {"frequencies": {"start_hz": 5, "stop_hz": 500, "count": 40}, "threads": 1,
+# lanes 1: one rig per point, so points commit one by one (the batched default commits 8 at a time).
+RESUMABLE = {"kind": "frf", "params": {"frequencies": {"start_hz": 5, "stop_hz": 500, "count": 40}, "threads": 1, "lanes": 1,
                                        "seed": 2, "include_nominal_model": False}}
 
 
@@ -138,7 +139,7 @@ def main():
             # Odd loops: an frf campaign (the registry's point-emitting rig-time kind), when registered.
             use_frf = loop % 2 == 1 and frf_registered(d)
             if use_frf:
-                body = {"kind": "frf", "params": {"frequencies": {"start_hz": 5, "stop_hz": 500, "count": 400}}}
+                body = {"kind": "frf", "params": {"frequencies": {"start_hz": 5, "stop_hz": 500, "count": 400}, "lanes": 1}}
             else:
                 body = {"kind": "record", "params": {"seconds": 600, "rate_hz": 200, "chunk_s": 0.05}}
             st, _, r = d.http("POST", "/api/v1/runs", body)
