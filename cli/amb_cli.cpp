@@ -257,7 +257,14 @@ json effective_request(const CommandLine& cl) {
   for (auto it = cl.over.begin(); it != cl.over.end(); ++it) {
     if (it.key() == "rotor") req.erase("preset");
     if (it.key() == "preset") req.erase("rotor");
-    req[it.key()] = it.value();
+    // Flags that set one field of an object (--lqg, --reduced-order, --delay-samples, the paper's
+    // --frequencies) keep the request's other fields of it: `--lqg LQG1` on a request with
+    // lqg.output_scale designs with that scale.
+    const bool field_of_object = it.key() == "lqg" || it.key() == "loop" || it.key() == "frf";
+    if (field_of_object && req.contains(it.key()) && req[it.key()].is_object())
+      req[it.key()].update(it.value());
+    else
+      req[it.key()] = it.value();
   }
   if (!cl.pid_flags.empty()) {
     // The same gains on every AMB; unspecified ones from the request's first PID or the default.

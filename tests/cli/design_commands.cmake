@@ -45,6 +45,16 @@ if(NOT n EQUAL 6)
   message(FATAL_ERROR "LQG2: expected a 6-state controller, got ${n}")
 endif()
 
+# A flag that sets one field of the request's lqg object keeps its other fields.
+file(WRITE ${WORK}/lqg_scale.json "{\"lqg\": {\"preset\": \"LQG2\", \"output_scale\": 2e5, \"q_rest\": 0.3}}")
+amb_run(out err rc design-lqg --request ${WORK}/lqg_scale.json --lqg LQG1)
+string(JSON preset GET "${out}" design preset)
+string(JSON scale GET "${out}" design weights output_scale)
+string(JSON q_rest GET "${out}" design weights q_rest)
+if(NOT preset STREQUAL "LQG1" OR NOT scale EQUAL 200000 OR NOT q_rest EQUAL 0.3)
+  message(FATAL_ERROR "--lqg LQG1 over lqg {LQG2, output_scale 2e5, q_rest 0.3}: got ${preset}, ${scale}, ${q_rest}")
+endif()
+
 # Generic plant: wrong dimensions and bad weights are refused with the field.
 file(WRITE ${WORK}/plant.json "{\"A\": [[-1, 0], [0, -2]], \"B\": [[1], [1], [1]], \"C\": [[1, 0]]}")
 amb_run(out err rc design-lqg --plant ${WORK}/plant.json)
