@@ -66,18 +66,28 @@ rotor::DigitalLoop loop_of(const json& req) {
 // One measurement filter section (schema: pid_axis.filters items).
 control::FilterSpec filter_of(const json& j) {
   control::FilterSpec f;
-  f.type = j.at("type").get<std::string>() == "notch" ? control::FilterType::kNotch : control::FilterType::kLowPass;
+  const auto type = j.at("type").get<std::string>();
+  f.type = type == "notch"    ? control::FilterType::kNotch
+           : type == "biquad" ? control::FilterType::kBiquad
+                              : control::FilterType::kLowPass;
   f.frequency_hz = j.at("frequency_hz").get<double>();
-  f.damping = j.value("damping", f.type == control::FilterType::kNotch ? 0.1 : 0.7071067811865476);
+  f.damping = j.value("damping", f.type == control::FilterType::kLowPass ? 0.7071067811865476 : 0.1);
   f.depth_db = j.value("depth_db", 40.0);
+  f.zero_frequency_hz = j.value("zero_frequency_hz", f.frequency_hz);
+  f.zero_damping = j.value("zero_damping", f.damping);
   return f;
 }
 
 json filter_json(const control::FilterSpec& f) {
-  json j = {{"type", f.type == control::FilterType::kNotch ? "notch" : "lowpass"},
-            {"frequency_hz", f.frequency_hz},
-            {"damping", f.damping}};
+  const char* type = f.type == control::FilterType::kNotch    ? "notch"
+                     : f.type == control::FilterType::kBiquad ? "biquad"
+                                                              : "lowpass";
+  json j = {{"type", type}, {"frequency_hz", f.frequency_hz}, {"damping", f.damping}};
   if (f.type == control::FilterType::kNotch) j["depth_db"] = f.depth_db;
+  if (f.type == control::FilterType::kBiquad) {
+    j["zero_frequency_hz"] = f.zero_frequency_hz;
+    j["zero_damping"] = f.zero_damping;
+  }
   return j;
 }
 

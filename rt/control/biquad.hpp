@@ -1,4 +1,5 @@
-// Second-order filter sections on the PID's measurement: notch and low-pass.
+// Second-order filter sections on the PID's measurement: notch, low-pass and
+// a general (phase-shaping) section.
 //
 // Why: on a flexible AMB rotor a decentralised PID often needs a notch at a
 // bending mode it must leave alone (or must not destabilise), or a
@@ -12,7 +13,12 @@
 //   notch     F(s) = (s^2 + 2 zeta g w s + w^2) / (s^2 + 2 zeta w s + w^2),
 //             g = 10^(-depth_db / 20): |F(jw)| = g at the centre, the -3 dB
 //             width is about 2 zeta frequency_hz for a deep notch;
-//   low-pass  F(s) = w^2 / (s^2 + 2 zeta w s + w^2).
+//   low-pass  F(s) = w^2 / (s^2 + 2 zeta w s + w^2);
+//   biquad    F(s) = (w / wz)^2 (s^2 + 2 zeta_z wz s + wz^2) / (s^2 + 2 zeta w s + w^2),
+//             wz = 2 pi zero_frequency_hz, zeta_z = zero_damping: zeros and
+//             poles placed apart give phase lag (zeros above the poles) or
+//             lead (below) around them, the "phase-shifting" section used to
+//             phase-stabilise a flexible mode; zeros on the poles give 1.
 // Discretised by Tustin with pre-warping at w, s = K (z - 1)/(z + 1),
 // K = w / tan(w T / 2), so the discrete notch sits exactly at frequency_hz.
 // The discrete section is run in direct form II transposed:
@@ -35,7 +41,7 @@ namespace amb::control {
 /// Filter sections per axis (fixed so that the RT state has no heap).
 inline constexpr int kMaxFilters = 4;
 
-enum class FilterType { kNotch, kLowPass };
+enum class FilterType { kNotch, kLowPass, kBiquad };
 
 /// What a user writes down for one section.
 struct FilterSpec {
@@ -43,6 +49,9 @@ struct FilterSpec {
   double frequency_hz = 100.0;  ///< notch centre / low-pass corner, 0 < f < Nyquist
   double damping = 0.1;         ///< zeta of the poles, 0 < zeta <= 10
   double depth_db = 40.0;       ///< notch only: attenuation at the centre, 0 < depth <= 200 dB
+  double zero_frequency_hz = 100.0;  ///< biquad only: frequency of the zeros, 0 < f < Nyquist
+  double zero_damping = 0.1;         ///< biquad only: zeta of the zeros, 0 <= zeta <= 10
+  bool operator==(const FilterSpec&) const = default;
 };
 
 /// (n2 s^2 + n1 s + n0) / (s^2 + d1 s + d0).
@@ -69,6 +78,11 @@ inline void validate_filter(const FilterSpec& f, double ts, const std::string& f
     throw ConfigError(field + "/damping", "must be in (0, 10]");
   if (f.type == FilterType::kNotch && (!std::isfinite(f.depth_db) || !(f.depth_db > 0) || f.depth_db > 200))
     throw ConfigError(field + "/depth_db", "must be in (0, 200] dB");
+  if (f.type != FilterType::kBiquad) return;
+  if (!std::isfinite(f.zero_frequency_hz) || !(f.zero_frequency_hz > 0) || !(f.zero_frequency_hz * ts < 0.5))
+    throw ConfigError(field + "/zero_frequency_hz", "must be > 0 and below the Nyquist frequency 1/(2 ts)");
+  if (!std::isfinite(f.zero_damping) || f.zero_damping < 0 || f.zero_damping > 10)
+    throw ConfigError(field + "/zero_damping", "must be in [0, 10]");
 }
 
 /// The continuous prototype (see the header comment).
@@ -80,6 +94,11 @@ inline ContinuousBiquad continuous_biquad(const FilterSpec& f) {
   if (f.type == FilterType::kNotch) {
     c.n2 = 1;
     c.n1 = 2 * f.damping * std::pow(10.0, -f.depth_db / 20.0) * w;
+    c.n0 = w * w;
+  } else if (f.type == FilterType::kBiquad) {
+    const double wz = 2.0 * kPi * f.zero_frequency_hz, g = (w * w) / (wz * wz);
+    c.n2 = g;
+    c.n1 = g * 2 * f.zero_damping * wz;
     c.n0 = w * w;
   } else {
     c.n2 = 0;

@@ -84,16 +84,20 @@ TEST(DesignPid, MeasurementFiltersAreDesignedStoredAndChecked) {
   const json plain = {{"kp", 8000.0}, {"ki", 1e5}, {"kd", 8.0}, {"derivative_cutoff_hz", 2000.0}, {"output_limit", 2.0}};
   json notched = plain;
   notched["filters"] = {{{"type", "notch"}, {"frequency_hz", 79.0}, {"damping", 0.2}, {"depth_db", 20.0}},
-                        {{"type", "lowpass"}, {"frequency_hz", 1500.0}}};
+                        {{"type", "lowpass"}, {"frequency_hz", 1500.0}},
+                        {{"type", "biquad"}, {"frequency_hz", 45.0}, {"damping", 0.2}, {"zero_frequency_hz", 60.0}}};
   const auto a = run_design_command("design-pid", {{"preset", "paper-rig"}, {"pid", {plain}}});
   const auto b = run_design_command("design-pid", {{"preset", "paper-rig"}, {"pid", {notched}}});
   const auto c = controller_from_json(b);  // design-pid answers with the controller file
   ASSERT_EQ(c.pid.size(), 2u);
-  ASSERT_EQ(c.pid[1].filters.size(), 2u);
+  ASSERT_EQ(c.pid[1].filters.size(), 3u);
   EXPECT_EQ(c.pid[1].filters[0].type, control::FilterType::kNotch);
   EXPECT_DOUBLE_EQ(c.pid[1].filters[0].depth_db, 20.0);
   EXPECT_EQ(c.pid[1].filters[1].type, control::FilterType::kLowPass);
   EXPECT_DOUBLE_EQ(c.pid[1].filters[1].damping, std::sqrt(0.5));  // the documented default
+  EXPECT_EQ(c.pid[1].filters[2].type, control::FilterType::kBiquad);
+  EXPECT_DOUBLE_EQ(c.pid[1].filters[2].zero_frequency_hz, 60.0);
+  EXPECT_DOUBLE_EQ(c.pid[1].filters[2].zero_damping, 0.2);  // default: the poles' damping
   EXPECT_EQ(to_json(c).at("pid"), b.at("pid"));  // round trip
   // The loop differs: the notch takes the PID's action away at 79 Hz.
   EXPECT_NE(a.at("checks").at("sensitivity").dump(), b.at("checks").at("sensitivity").dump());

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <complex>
 
 #include "rt/control/controller.hpp"
@@ -62,6 +63,33 @@ TEST(Biquad, LowPassGainAtTheCornerIsOneOverTwoZeta) {
     EXPECT_NEAR(std::abs(response(b, 800.0)), 1.0 / (2.0 * zeta), 1e-12);
     EXPECT_NEAR(std::arg(response(b, 800.0)), -kPi / 2, 1e-12);  // the prototype's -90 deg at w
     EXPECT_NEAR(std::abs(response(b, 0.0)), 1.0, 1e-12);
+  }
+}
+
+// The general section against its closed form at the pre-warp frequency w
+// (the pole frequency): F(jw) = (w/wz)^2 (wz^2 - w^2 + 2 j zeta_z wz w) /
+// (2 j zeta w^2), evaluated here by hand; DC gain 1; zeros above the poles
+// lag (the phase-shifting use), below them lead; zeros on the poles pass.
+TEST(Biquad, GeneralSectionMatchesItsClosedFormAtThePoles) {
+  for (const auto& [fp, zp, fz, zz] : {std::array<double, 4>{45.0, 0.2, 60.0, 0.2},
+                                       std::array<double, 4>{120.0, 0.5, 80.0, 0.05},
+                                       std::array<double, 4>{700.0, 0.3, 700.0, 0.3}}) {
+    FilterSpec spec;
+    spec.type = FilterType::kBiquad;
+    spec.frequency_hz = fp;
+    spec.damping = zp;
+    spec.zero_frequency_hz = fz;
+    spec.zero_damping = zz;
+    const Biquad b = make_biquad(spec, kTs, "/f");
+    const double w = 2 * kPi * fp, wz = 2 * kPi * fz;
+    const std::complex<double> j(0, 1);
+    const std::complex<double> expected =
+        (w * w) / (wz * wz) * (wz * wz - w * w + 2.0 * j * zz * wz * w) / (2.0 * j * zp * w * w);
+    EXPECT_NEAR(std::abs(response(b, fp) - expected), 0.0, 1e-12 * std::abs(expected)) << fp << " / " << fz;
+    EXPECT_NEAR(std::abs(response(b, 0.0)), 1.0, 1e-12);
+    if (fz > fp) EXPECT_LT(std::arg(response(b, fp)), -0.5);  // lag at the poles
+    if (fz < fp) EXPECT_GT(std::arg(response(b, fp)), 0.5);   // lead
+    if (fz == fp && zz == zp) EXPECT_NEAR(std::abs(response(b, 3 * fp) - 1.0), 0.0, 1e-12);
   }
 }
 
@@ -130,6 +158,13 @@ TEST(Biquad, BadFiltersAreRefusedWithTheirField) {
   EXPECT_EQ(field(notch(-1.0, 0.1, 20)), "/pid/0/filters/1/frequency_hz");
   EXPECT_EQ(field(notch(100.0, 0.0, 20)), "/pid/0/filters/1/damping");
   EXPECT_EQ(field(notch(100.0, 0.1, 0.0)), "/pid/0/filters/1/depth_db");
+  FilterSpec general;
+  general.type = FilterType::kBiquad;
+  general.zero_frequency_hz = 6000.0;
+  EXPECT_EQ(field(general), "/pid/0/filters/1/zero_frequency_hz");
+  general.zero_frequency_hz = 80.0;
+  general.zero_damping = -0.1;
+  EXPECT_EQ(field(general), "/pid/0/filters/1/zero_damping");
   EXPECT_EQ(field(lowpass(100.0, 11.0)), "/pid/0/filters/1/damping");
   EXPECT_EQ(field(lowpass(100.0, 0.5)), "accepted");
   PidConfig cfg;
