@@ -239,6 +239,42 @@ DiscreteStateSpace plant_at_speed(const model::FemModel& m, const DigitalLoop& l
   return plants_at_speeds(m, l, {omega_rad_s}, basis_modes).front();
 }
 
+namespace {
+
+// The closed-loop modes that are the rotor's: those a force on the rotor
+// excites and its displacement shows. With V the right eigenvectors and
+// W = V^-1 (so w_j v_j = 1 and the product is free of eigenvector scaling),
+// mode j's participation is |w_j B_f| |T v_j|: B_f the rotor's force input
+// (r' rows, Mr^-1 T'), T v_j its displacement. A mode of the controller that
+// the loop cancels (a filter whose zeros sit on its poles, repeated on four
+// axes) has a participation at rounding level; it is neither a branch nor a
+// critical speed. 1e-6 of the largest: a physical mode's residue scales as
+// |phi|^2 / omega, at most 1e2 apart over the modes a Campbell diagram shows.
+std::vector<model::DampedMode> rotor_modes(const model::FemModel& m, const ProjectedRotor& rotor,
+                                           const Eigen::EigenSolver<Mat>& es, Eigen::Index n_front) {
+  const Eigen::Index nb = rotor.T.cols();
+  const Eigen::MatrixXcd& V = es.eigenvectors();
+  const Eigen::MatrixXcd W = V.partialPivLu().inverse();
+  const Eigen::MatrixXcd force_in = rotor.llt.solve(rotor.T.transpose()).cast<cdouble>();
+  std::vector<double> part(static_cast<size_t>(V.cols()), 0.0);
+  double largest = 0;
+  for (Eigen::Index j = 0; j < V.cols(); ++j) {
+    if (es.eigenvalues()(j).imag() <= 0) continue;
+    const double obs = (rotor.T.cast<cdouble>() * V.col(j).segment(n_front, nb)).norm();
+    const double ctrl = (W.row(j).segment(n_front + nb, nb) * force_in).norm();
+    part[static_cast<size_t>(j)] = obs * ctrl;
+    largest = std::max(largest, obs * ctrl);
+  }
+  std::vector<model::DampedMode> modes;
+  for (Eigen::Index j = 0; j < V.cols(); ++j) {
+    if (es.eigenvalues()(j).imag() <= 0 || part[static_cast<size_t>(j)] < 1e-6 * largest) continue;
+    modes.push_back(model::make_mode(m, es.eigenvalues()(j), rotor.T.cast<cdouble>() * V.col(j).segment(n_front, nb)));
+  }
+  return modes;
+}
+
+}  // namespace
+
 model::CampbellResult closed_loop_campbell(const model::FemModel& m, const DigitalLoop& l,
                                            const std::vector<PidAxis>& pid, const std::vector<double>& speeds_rpm,
                                            int n_branches, int basis_modes, const LoopElements& elements) {
@@ -247,7 +283,6 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& m, const Digit
   if (static_cast<Eigen::Index>(pid.size()) != na)
     throw ConfigError("/pid", "needs one PID per AMB (" + std::to_string(na) + ")");
   const ProjectedRotor rotor(m, basis_modes > 0 ? basis_modes : 2 * m.n_nodes());
-  const Eigen::Index nb = rotor.T.cols();
   std::vector<PidAxis> axes = pid;
   axes.insert(axes.end(), pid.begin(), pid.end());  // [1x, 2x, 1y, 2y]
   const StateSpace C = pid_continuous(axes);
@@ -257,15 +292,7 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& m, const Digit
     const StateSpace loop = feedback(chain(rotor.at(w), l, 2 * na, elements.delay, elements), C, -1);
     Eigen::EigenSolver<Mat> es(loop.A, true);
     if (es.info() != Eigen::Success) throw NumericError("closed_loop_campbell: eigensolver failed");
-    std::vector<model::DampedMode> modes;
-    for (Eigen::Index j = 0; j < loop.A.rows(); ++j) {
-      const cdouble lam = es.eigenvalues()(j);
-      if (lam.imag() <= 0) continue;
-      const CVec q = rotor.T.cast<cdouble>() * es.eigenvectors().col(j).segment(n_front, nb);
-      if (q.norm() < 1e-12 * es.eigenvectors().col(j).norm()) continue;  // no rotor motion
-      modes.push_back(model::make_mode(m, lam, q));
-    }
-    return modes;
+    return rotor_modes(m, rotor, es, n_front);
   });
 }
 

@@ -87,9 +87,13 @@ TEST(Biquad, GeneralSectionMatchesItsClosedFormAtThePoles) {
         (w * w) / (wz * wz) * (wz * wz - w * w + 2.0 * j * zz * wz * w) / (2.0 * j * zp * w * w);
     EXPECT_NEAR(std::abs(response(b, fp) - expected), 0.0, 1e-12 * std::abs(expected)) << fp << " / " << fz;
     EXPECT_NEAR(std::abs(response(b, 0.0)), 1.0, 1e-12);
-    if (fz > fp) EXPECT_LT(std::arg(response(b, fp)), -0.5);  // lag at the poles
-    if (fz < fp) EXPECT_GT(std::arg(response(b, fp)), 0.5);   // lead
-    if (fz == fp && zz == zp) EXPECT_NEAR(std::abs(response(b, 3 * fp) - 1.0), 0.0, 1e-12);
+    if (fz > fp) {
+      EXPECT_LT(std::arg(response(b, fp)), -0.5);  // lag at the poles
+    } else if (fz < fp) {
+      EXPECT_GT(std::arg(response(b, fp)), 0.5);  // lead
+    } else {
+      EXPECT_NEAR(std::abs(response(b, 3 * fp) - 1.0), 0.0, 1e-12);  // zeros on the poles: F = 1
+    }
   }
 }
 

@@ -150,6 +150,38 @@ TEST(ClosedLoopCampbell, OverdampedBranchesGiveNoCriticalSpeed) {
   }
 }
 
+// A controller mode the loop cancels is not the rotor's. A general filter
+// section with its zeros on its poles (F = 1) on every axis adds four
+// closed-loop poles at 50 Hz, zeta 0.3, that no rotor force excites and no
+// displacement shows; they used to be four "mixed" critical speeds at
+// 2,862 rpm and confused the branch tracking. With them cancelled, the
+// diagram equals the one without the section: the same critical speeds and
+// whirls, the speeds to 1e-6 relative. Measured: at most 8e-8 (0.5 mrpm at
+// 6,403 rpm); the rotor's eigenvalues move by rounding of a loop matrix that
+// spans 1 to 1e5 rad/s (Pade delay, lags) plus a cluster of four equal poles.
+TEST(ClosedLoopCampbell, ACancelledControllerModeIsNeitherBranchNorCritical) {
+  const auto m = model::assemble(model::paper_rig());
+  std::vector<double> rpm;
+  for (int k = 0; k <= 60; ++k) rpm.push_back(200.0 * k);
+  auto pid = paper_rig_pid();
+  const auto plain = closed_loop_campbell(m, paper_rig_loop(), pid, rpm, 8);
+  for (auto& p : pid) {
+    control::FilterSpec f;
+    f.type = control::FilterType::kBiquad;
+    f.frequency_hz = f.zero_frequency_hz = 50.0;
+    f.damping = f.zero_damping = 0.3;
+    p.filters = {f};
+  }
+  const auto filtered = closed_loop_campbell(m, paper_rig_loop(), pid, rpm, 8);
+  ASSERT_EQ(filtered.critical_speeds.size(), plain.critical_speeds.size());
+  for (size_t k = 0; k < plain.critical_speeds.size(); ++k) {
+    EXPECT_NEAR(filtered.critical_speeds[k].speed_rpm, plain.critical_speeds[k].speed_rpm,
+                1e-6 * plain.critical_speeds[k].speed_rpm)
+        << k;
+    EXPECT_EQ(filtered.critical_speeds[k].whirl, plain.critical_speeds[k].whirl) << k;
+  }
+}
+
 }  // namespace
 }  // namespace amb::design::rotor
 
