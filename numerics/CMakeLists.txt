@@ -29,3 +29,8 @@ amb_link(amb_campaign amb_ident amb_io amb_rotor_design)
 # ratios (weighted least squares, confidence intervals, identifiability).
 amb_module(amb_calibration numerics/calibration)
 amb_link(amb_calibration amb_rotor_design amb_model)
+
+# Sweeps: counter-based seeded draws, full and Latin-hypercube grids, rank
+# correlation and Pareto sets (the studies themselves live in app/codec/sweep*).
+amb_module(amb_sweep numerics/sweep)
+amb_link(amb_sweep amb_core)
