@@ -11,7 +11,7 @@ file(GLOB _codec_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/codec/*.cpp)
 add_library(amb_codec STATIC ${_codec_srcs} ${CMAKE_BINARY_DIR}/generated/schemas.cpp)
 target_include_directories(amb_codec PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(amb_codec SYSTEM PUBLIC ${VALIJSON_INCLUDE_DIR})
-target_link_libraries(amb_codec PUBLIC amb_model amb_rotor_design amb_calibration amb_io amb_campaign nlohmann_json::nlohmann_json
+target_link_libraries(amb_codec PUBLIC amb_model amb_rotor_design amb_calibration amb_io amb_campaign amb_sweep nlohmann_json::nlohmann_json
   PRIVATE amb_warnings)
 
 # Schemas are embedded at build time so the binaries need no data files.

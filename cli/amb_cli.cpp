@@ -82,7 +82,11 @@ step_test_request, paper_request):
   paper       the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3
               (--frequencies START:STOP:N for a shorter campaign, --csv FILE for Table 3)
   run         a campaign file {"kind": K, "params": {...}} (any run kind of the daemon) -- the headless
-              entry point of CI jobs and the container: exit 0 when it completed
+              entry point of CI jobs and the container: exit 0 when it completed (amb run FILE = --request FILE);
+              a sweep shard file appends its rows to the shard's results file (JSONL)
+  sweep       amb sweep FILE: a sweep (schema sweep_request): Monte Carlo or grid over parameters named by
+              JSON pointer into a base study; checks (and run-ups, step tests) per sample; executor local
+              (threads) or slurm (a job array of shards); prints the summary, --rows FILE writes the rows (JSONL)
   Campaigns print progress to stderr with --progress.
 
 options:
@@ -144,7 +148,7 @@ struct CommandLine {
   json req = json::object();        ///< --request (or empty)
   json over = json::object();       ///< fields set by flags; they override the request's
   json pid_flags = json::object();  ///< --kp --ki --kd
-  std::string out_path, csv_path;
+  std::string out_path, csv_path, rows_path;
   bool progress = false;
 };
 
@@ -155,7 +159,7 @@ void classify_command(CommandLine& cl) {
   for (const auto& n : amb::codec::model_command_names()) known |= n == cmd;
   for (const auto& n : amb::codec::design_command_names()) cl.design |= n == cmd;
   cl.campaign = cmd == "frf" || cmd == "validate" || cmd == "runup" || cmd == "step-test" || cmd == "paper" ||
-                cmd == "run";
+                cmd == "run" || cmd == "sweep";
   known |= cl.design || cmd == "rig" || cl.campaign;
   if (!known) throw UsageError("unknown command '" + cmd + "' (see amb --help)");
 }
@@ -169,7 +173,11 @@ void apply_option(const std::vector<std::string>& args, size_t& i, CommandLine& 
     if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
     return args[++i];
   };
-  if (a == "--request") cl.req = amb::codec::parse_json(read_file(value(), a));
+  if (a.empty() || a[0] != '-') {
+    // amb run FILE, amb sweep FILE: the request file.
+    if (i != 1 || (cl.cmd != "run" && cl.cmd != "sweep")) throw UsageError("unexpected argument '" + a + "'");
+    cl.req = amb::codec::parse_json(read_file(a, "FILE"));
+  } else if (a == "--request") cl.req = amb::codec::parse_json(read_file(value(), a));
   else if (a == "--rotor") over["rotor"] = amb::codec::parse_json(read_file(value(), a));
   else if (a == "--preset") over["preset"] = value();
   else if (a == "--boundary") over["boundary"] = value();
@@ -225,6 +233,7 @@ void apply_option(const std::vector<std::string>& args, size_t& i, CommandLine& 
   else if (a == "--unbalance-kgm") over["unbalance_kg_m"] = number(value(), a);
   else if (a == "--out") cl.out_path = value();
   else if (a == "--csv") cl.csv_path = value();
+  else if (a == "--rows") cl.rows_path = value();
   else if (a == "--progress") cl.progress = true;
   else if (a == "--threads") over["threads"] = static_cast<int>(number(value(), a));
   else if (a == "--seed") over["seed"] = static_cast<int>(number(value(), a));
@@ -279,7 +288,7 @@ json effective_request(const CommandLine& cl) {
 
 /// A campaign through the daemon's run-kind registry, with progress on
 /// stderr when asked for.
-json run_campaign(const std::string& cmd, json req, bool progress) {
+json run_campaign(const std::string& cmd, json req, bool progress, const std::string& rows_path) {
   const amb::codec::RunKind* kind = nullptr;
   if (cmd == "run") {
     // A campaign file: {"kind": <run kind>, "params": {...}} (the daemon's POST /api/v1/runs body).
@@ -293,6 +302,12 @@ json run_campaign(const std::string& cmd, json req, bool progress) {
     kind = amb::codec::find_run_kind(cmd == "validate" ? "validation" : cmd);
   }
   amb::codec::RunContext ctx;
+  std::ofstream rows;
+  if (!rows_path.empty()) {
+    rows.open(rows_path);
+    if (!rows) throw amb::ConfigError("", "--rows: cannot write '" + rows_path + "'");
+    ctx.point = [&rows](const json& row) { rows << row.dump() << "\n"; };
+  }
   const auto t0 = std::chrono::steady_clock::now();
   if (progress)
     ctx.progress = [t0](double done, double total) {
@@ -329,7 +344,7 @@ int run(const std::vector<std::string>& args) {
   for (size_t i = 1; i < args.size(); ++i) apply_option(args, i, cl);
   const json req = effective_request(cl);
   const std::string& cmd = cl.cmd;
-  const json result = cl.campaign ? run_campaign(cmd, req, cl.progress)
+  const json result = cl.campaign ? run_campaign(cmd, req, cl.progress, cl.rows_path)
                       : cmd == "rig" ? amb::codec::run_rig(req)
                       : cmd == "reduce" && req.contains("system") ? amb::codec::run_design_command("reduce-system", req)
                       : cl.design    ? amb::codec::run_design_command(cmd, req)

@@ -8,6 +8,7 @@
 #include "app/codec/rig_command.hpp"
 #include "app/codec/runup_job.hpp"
 #include "app/codec/schema.hpp"
+#include "app/codec/sweep.hpp"
 
 namespace amb::codec {
 
@@ -89,6 +90,10 @@ std::vector<RunKind> make_kinds() {
   k.push_back(json_kind("paper", "paper_request", true,
                         "the paper end to end: FRF, validation, LQG1/LQG2, step tests, run-ups, Table 3", run_paper,
                         check_paper_request));
+  // The sweep is typed end to end: prepare decodes it into a SweepSpec.
+  k.push_back({"sweep", "sweep_request", false,
+               "Monte Carlo robustness study or design grid: checks (and run-ups, step tests) per sample, summary",
+               prepare_sweep, [](const json& req) { sweep_spec_from_json(req); }});
   return k;
 }
 
