@@ -1,9 +1,12 @@
 // Running a sweep: a shard of it (one array task's samples, appended to a
 // JSONL results file that survives the task being killed), the whole of it
 // on a local thread pool, or on a Slurm cluster (sweep_slurm.cpp).
+#include <malloc.h>
+
 #include <chrono>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <set>
 
 #include "app/codec/schema.hpp"
@@ -33,9 +36,25 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Each sample assembles the FEM model afresh (nine dense n_dof^2 matrices of
+// a few hundred kB, its rotor differs per sample): glibc serves blocks that
+// large by mmap and hands them back on free, so every sample paid page
+// faults for fresh zero pages, half its time (perf: 1,000 samples of the
+// paper rig, 26 s user + 6 s sys). Kept in the heap they are reused: 18 ms
+// a sample instead of 35. Process-wide, set once; the memory kept is bounded
+// by the peak a worker needs anyway.
+void keep_large_blocks_in_heap() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  });
+}
+
 /// Evaluates `indices` on the pool; emit(row) on the caller in order.
 void evaluate_all(const SweepSpec& spec, const std::vector<std::size_t>& indices, const RunContext& ctx,
                   const std::function<void(json&)>& emit) {
+  keep_large_blocks_in_heap();
   const int n = static_cast<int>(indices.size());
   const bool done = campaign::run_indexed<int, json>(
       n, spec.threads, [] { return 0; },
