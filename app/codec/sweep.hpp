@@ -39,11 +39,12 @@ namespace amb::codec {
 enum class SweepMethod { kMonteCarlo, kFullGrid, kLatinHypercube };
 
 struct SweepParameter {
-  std::string name, pointer;  ///< pointer into the base document
+  std::string name;
+  std::vector<std::string> pointers;  ///< into the base document: `pointer`, or `pointers` (one value for all)
   bool relative = false;      ///< value scales the base's number by value^power
   double power = 1.0;
-  bool integer = false;       ///< the base's number is an integer
-  double base_value = 0.0;
+  bool integer = false;       ///< the (first) base number is an integer
+  std::vector<double> base_values;  ///< per pointer
   sweep::Distribution distribution;  ///< monte-carlo
   std::vector<double> values;        ///< full-grid
   double from = 0.0, to = 0.0;       ///< latin-hypercube

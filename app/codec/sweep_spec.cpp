@@ -128,13 +128,18 @@ std::vector<double> grid_values(const json& j, const std::string& field) {
 SweepParameter parameter_of(const json& j, size_t i, const json& base, SweepMethod method) {
   const std::string field = "/parameters/" + std::to_string(i);
   SweepParameter p;
-  p.pointer = j.at("pointer").get<std::string>();
-  p.name = j.value("name", p.pointer);
+  if (j.contains("pointer") == j.contains("pointers")) throw ConfigError(field, "give pointer or pointers");
+  p.pointers = j.contains("pointer") ? std::vector<std::string>{j.at("pointer").get<std::string>()}
+                                     : j.at("pointers").get<std::vector<std::string>>();
+  p.name = j.value("name", p.pointers.front());
   p.relative = j.value("relative", false);
   p.power = j.value("power", 1.0);
-  const json& v = pointed_number(base, p.pointer, field + "/pointer");
-  p.integer = v.is_number_integer();
-  p.base_value = v.get<double>();
+  for (size_t k = 0; k < p.pointers.size(); ++k) {
+    const std::string f = j.contains("pointer") ? field + "/pointer" : field + "/pointers/" + std::to_string(k);
+    const json& v = pointed_number(base, p.pointers[k], f);
+    if (k == 0) p.integer = v.is_number_integer();
+    p.base_values.push_back(v.get<double>());
+  }
   if (method == SweepMethod::kMonteCarlo) {
     if (!j.contains("distribution")) throw ConfigError(field + "/distribution", "a monte-carlo parameter needs one");
     p.distribution = distribution_of(j.at("distribution"), field + "/distribution");
@@ -243,10 +248,12 @@ json sample_document(const SweepSpec& spec, const std::vector<double>& values) {
   json doc = spec.base;
   for (size_t j = 0; j < values.size(); ++j) {
     const auto& p = spec.parameters[j];
-    double x = p.relative ? p.base_value * std::pow(values[j], p.power) : values[j];
-    const json::json_pointer ptr(p.pointer);
-    if (p.integer) doc[ptr] = static_cast<long long>(std::llround(x));
-    else doc[ptr] = x;
+    for (size_t k = 0; k < p.pointers.size(); ++k) {
+      const double x = p.relative ? p.base_values[k] * std::pow(values[j], p.power) : values[j];
+      const json::json_pointer ptr(p.pointers[k]);
+      if (p.integer) doc[ptr] = static_cast<long long>(std::llround(x));
+      else doc[ptr] = x;
+    }
   }
   return doc;
 }
