@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "daemon/runs/run_manager.hpp"
+#include "daemon/storage/sweep_samples.hpp"
 
 namespace amb::daemon {
 
@@ -81,6 +82,13 @@ void RunManager::on_progress(Active& run, double done, double total) {
 
 void RunManager::on_point(Active& run, const json& row) {
   if (run.finalized) return;  // aborted: later points are not part of the run
+  if (run.kind != nullptr && run.kind->name == "sweep" && row.contains("sample_index")) {
+    // One row per sample, keyed by its index: an imported results file read
+    // again (a resubmitted Slurm task) adds nothing.
+    if (insert_sweep_sample(store_.db(), run.id, row))
+      hub_.publish_event({{"type", "run_point"}, {"run_id", run.id}, {"seq", row.at("sample_index")}, {"row", row}});
+    return;
+  }
   std::int64_t seq;
   {
     std::lock_guard lock(run.mutex);
