@@ -7,7 +7,8 @@ PKGS=(build-essential cmake pkg-config gfortran
       libsundials-dev libslicot-dev liblapack-dev libblas-dev libsodium-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       python3 clang libclang-rt-14-dev wrk   # daemon: integration tests, fuzzing, load
-      chromium)                              # dashboard browser tests (with npm playwright-core)
+      chromium                               # dashboard browser tests (with npm playwright-core)
+      slurm-wlm munge)                       # slurm.sweep: a single-node cluster (tests/slurm/)
 # Node.js (>= 20: playwright-core) runs the browser tests; the machine image has Node 20. Debian 12's
 # own nodejs is 18, installed here only as a last resort (tests/browser/run.sh then says why it stops).
 command -v node >/dev/null 2>&1 || PKGS+=(nodejs npm)

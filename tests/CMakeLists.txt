@@ -116,6 +116,13 @@ if(Python3_FOUND)
   set_tests_properties(examples.readme_curl PROPERTIES LABELS integration TIMEOUT 900)
 endif()
 # The dashboard in Debian's chromium (playwright-core) against a real ambd.
+# Issue 17: a sweep on a real single-node Slurm cluster (munged, slurmctld,
+# slurmd started by the script as root; Debian slurm-wlm + munge, .ci/deps.sh):
+# rows bitwise equal to the local executor's, one task cancelled mid-way and
+# resubmitted. Fails, saying why, when the cluster cannot start.
+add_test(NAME slurm.sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sweep_cluster.sh $<TARGET_FILE:amb>)
+set_tests_properties(slurm.sweep PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+
 add_test(NAME browser.dashboard COMMAND ${CMAKE_COMMAND} -E env AMB_AMBD=$<TARGET_FILE:ambd>
   bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh)
 set_tests_properties(browser.dashboard PROPERTIES LABELS browser TIMEOUT 900 RUN_SERIAL TRUE)
