@@ -86,7 +86,8 @@ step_test_request, paper_request):
               a sweep shard file appends its rows to the shard's results file (JSONL)
   sweep       amb sweep FILE: a sweep (schema sweep_request): Monte Carlo or grid over parameters named by
               JSON pointer into a base study; checks (and run-ups, step tests) per sample; executor local
-              (threads) or slurm (a job array of shards); prints the summary, --rows FILE writes the rows (JSONL)
+              (threads) or slurm (a job array of shards); prints the summary, --rows FILE writes the rows (JSONL);
+              --shard K:N:RESULTS runs shard K of N only, rows appended to RESULTS (a Kubernetes Job index)
   Campaigns print progress to stderr with --progress.
 
 options:
@@ -234,6 +235,14 @@ void apply_option(const std::vector<std::string>& args, size_t& i, CommandLine& 
   else if (a == "--out") cl.out_path = value();
   else if (a == "--csv") cl.csv_path = value();
   else if (a == "--rows") cl.rows_path = value();
+  else if (a == "--shard") {
+    // amb sweep FILE --shard K:N:RESULTS -- shard K of N (a Kubernetes Job index).
+    const std::string v = value();
+    const auto p = split(v, ':');
+    if (p.size() < 3) throw UsageError("--shard takes INDEX:OF:RESULTS_FILE");
+    over["shard"] = {{"index", static_cast<int>(number(p[0], a))}, {"of", static_cast<int>(number(p[1], a))},
+                     {"results_file", v.substr(p[0].size() + p[1].size() + 2)}};
+  }
   else if (a == "--progress") cl.progress = true;
   else if (a == "--threads") over["threads"] = static_cast<int>(number(value(), a));
   else if (a == "--seed") over["seed"] = static_cast<int>(number(value(), a));

@@ -79,10 +79,15 @@ struct SweepSpec {
   std::string executor = "local";
   SlurmOptions slurm;
   std::optional<SweepShard> shard;
+  std::vector<std::string> import_rows;  ///< results files to import instead of evaluating
   std::vector<std::vector<std::uint32_t>> lhs_strata;  ///< latin-hypercube
 };
 
 constexpr std::size_t kMaxSweepSamples = 1000000;
+
+/// Shard k of n of `samples`: ceil(samples / n) each, the last ones shorter
+/// (what a Slurm array task or a Kubernetes Job index runs).
+SweepShard shard_range(std::size_t samples, std::size_t k, std::size_t n);
 
 /// Decodes and validates a sweep request: schema, pointers (each must name a
 /// number of the explicit base), distributions, grid size <= 1e6. Throws

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -109,10 +110,30 @@ json run_local(const SweepSpec& spec, const RunContext& ctx) {
           {"evaluate", spec.evaluate}, {"elapsed_s", seconds_since(t0)}, {"summary", summarize_sweep(spec, rows)}};
 }
 
+// Results files written elsewhere (a Kubernetes Indexed Job): each sample
+// index once, rows outside the sweep refused.
+json run_import(const SweepSpec& spec, const RunContext& ctx) {
+  std::map<std::size_t, json> rows;
+  for (const auto& path : spec.import_rows) {
+    if (!std::ifstream(path)) throw ConfigError("/import_rows", "cannot read '" + path + "'");
+    for (auto& r : read_sweep_rows(path)) {
+      const auto i = r.at("sample_index").get<std::size_t>();
+      if (i >= spec.samples) throw ConfigError("/import_rows", "'" + path + "' holds sample " + std::to_string(i) + ", beyond this sweep");
+      if (rows.count(i)) continue;
+      ctx.emit(r);
+      rows.emplace(i, std::move(r));
+    }
+  }
+  std::vector<json> list;
+  for (auto& [i, r] : rows) list.push_back(std::move(r));
+  return {{"executor", "import"}, {"files", spec.import_rows}, {"summary", summarize_sweep(spec, list)}};
+}
+
 }  // namespace
 
 json run_sweep(const SweepSpec& spec, const RunContext& ctx) {
   if (spec.shard) return run_shard(spec, ctx);
+  if (!spec.import_rows.empty()) return run_import(spec, ctx);
   if (spec.executor == "slurm") return run_slurm_sweep(spec, ctx);
   return run_local(spec, ctx);
 }

@@ -78,11 +78,11 @@ struct SlurmSweep {
 void write_shards(SlurmSweep& s) {
   const SweepSpec& spec = s.spec;
   const std::size_t n = static_cast<std::size_t>(spec.slurm.tasks);
-  const std::size_t per = (spec.samples + n - 1) / n;
   for (std::size_t k = 0; k < n; ++k) {
     Shard sh;
-    sh.first = std::min(spec.samples, k * per);
-    sh.count = std::min(spec.samples, sh.first + per) - sh.first;
+    const SweepShard range = shard_range(spec.samples, k, n);
+    sh.first = range.first;
+    sh.count = range.count;
     sh.file = s.dir + "/shard_" + std::to_string(k) + ".json";
     sh.rows = s.dir + "/rows_" + std::to_string(k) + ".jsonl";
     json params = spec.source;

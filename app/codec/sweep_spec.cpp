@@ -192,6 +192,26 @@ std::string evaluate_of(const json& req) {
   return req.contains("lqg") ? "design-lqg" : "design-pid";
 }
 
+SweepShard shard_of(const json& sh, std::size_t samples) {
+  const bool range = sh.contains("first") || sh.contains("count"), indexed = sh.contains("index") || sh.contains("of");
+  if (range == indexed) throw ConfigError("/shard", "give first and count, or index and of");
+  SweepShard s;
+  if (indexed) {
+    if (!sh.contains("index") || !sh.contains("of")) throw ConfigError("/shard", "index needs of, and of needs index");
+    const auto k = sh.at("index").get<std::size_t>(), n = sh.at("of").get<std::size_t>();
+    if (k >= n) throw ConfigError("/shard/index", "must be below of (" + std::to_string(n) + ")");
+    s = shard_range(samples, k, n);
+  } else {
+    if (!sh.contains("first") || !sh.contains("count")) throw ConfigError("/shard", "first needs count");
+    s = {sh.at("first").get<std::size_t>(), sh.at("count").get<std::size_t>(), ""};
+  }
+  s.results_file = sh.at("results_file").get<std::string>();
+  if (s.first + s.count > samples)
+    throw ConfigError("/shard/count", "the shard ends after the sweep's last sample (" + std::to_string(samples) + ")");
+  return s;
+}
+
+
 }  // namespace
 
 SweepSpec sweep_spec_from_json(const json& req) {
@@ -210,15 +230,17 @@ SweepSpec sweep_spec_from_json(const json& req) {
   const json ex = req.value("executor", json{{"kind", "local"}});
   s.executor = ex.at("kind").get<std::string>();
   s.slurm = slurm_of(ex);
-  if (req.contains("shard")) {
-    const auto& sh = req.at("shard");
-    s.shard = SweepShard{sh.at("first").get<std::size_t>(), sh.at("count").get<std::size_t>(),
-                         sh.at("results_file").get<std::string>()};
-    if (s.shard->first + s.shard->count > s.samples)
-      throw ConfigError("/shard/count", "the shard ends after the sweep's last sample (" + std::to_string(s.samples) + ")");
-  }
+  if (req.contains("shard")) s.shard = shard_of(req.at("shard"), s.samples);
+  s.import_rows = req.value("import_rows", std::vector<std::string>{});
+  if (s.shard && !s.import_rows.empty()) throw ConfigError("/import_rows", "a shard evaluates; import_rows does not");
   if (s.method == SweepMethod::kLatinHypercube) s.lhs_strata = sweep::latin_hypercube_strata(s.seed, s.samples, s.parameters.size());
   return s;
+}
+
+SweepShard shard_range(std::size_t samples, std::size_t k, std::size_t n) {
+  const std::size_t per = (samples + n - 1) / n;
+  const std::size_t first = std::min(samples, k * per);
+  return {first, std::min(samples, first + per) - first, ""};
 }
 
 std::uint64_t sample_seed(const SweepSpec& spec, std::size_t i) {

@@ -234,3 +234,24 @@ TEST(Sweep, ADesignGridHasAParetoSetOfNonDominatedDesigns) {
       EXPECT_FALSE(le && lt) << a.dump() << " dominates " << b.dump();
     }
 }
+
+TEST(Sweep, ImportedResultsFilesGiveTheLocalSummaryWithEachSampleOnce) {
+  json req = robustness_request(8);
+  const json local = run_sweep(sweep_spec_from_json(req), {}).at("summary");
+  std::vector<std::string> files;
+  for (int k = 0; k < 3; ++k) {  // Kubernetes-style index shards of 3
+    json sreq = req;
+    sreq["shard"] = {{"index", k}, {"of", 3}, {"results_file", temp_path("k8s_" + std::to_string(k))}};
+    const auto spec = sweep_spec_from_json(sreq);
+    EXPECT_EQ(spec.shard->count, k < 2 ? 3u : 2u);
+    run_sweep(spec, {});
+    files.push_back(spec.shard->results_file);
+  }
+  files.push_back(files.front());  // one file twice: its rows count once
+  req["import_rows"] = files;
+  int emitted = 0;
+  RunContext ctx;
+  ctx.point = [&](const json&) { ++emitted; };
+  EXPECT_EQ(run_sweep(sweep_spec_from_json(req), ctx).at("summary"), local);
+  EXPECT_EQ(emitted, 8);
+}
