@@ -190,7 +190,7 @@ TEST(Sweep, ARunUpPerSampleReadsTable3AsTheRunUpCommandDoes) {
 // Issue 17's sanity check: on the paper rig (PID + LQG2), does kx have the
 // largest rank correlation with the sensitivity peak among kx, ki and the
 // amplifier bandwidth? It does not (docs/PERFORMANCE.md, "Sweeps", has the
-// numbers): the peak sits at the bending modes (427 Hz), where the loop gain
+// numbers): the largest peak is on channel 1 at 428 Hz, where the loop gain
 // is ki x controller x amplifier and the negative stiffness kx is small
 // beside the modal stiffness, so ki and the amplifier's phase lag set it.
 // kx, the negative stiffness, instead sets the slowest closed-loop pole (the
