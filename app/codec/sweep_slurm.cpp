@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <thread>
@@ -53,10 +54,17 @@ std::string shell(const std::string& cmd, const std::string& what) {
   return out;
 }
 
-std::string self_path() {
+// The amb binary the tasks run when the request names none: this process
+// when it is amb; else (ambd) the amb beside it, as the image installs them;
+// else amb on the PATH.
+std::string default_amb() {
   char buf[4096];
   const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  return n > 0 ? std::string(buf, static_cast<size_t>(n)) : std::string("amb");
+  if (n <= 0) return "amb";
+  const std::string self(buf, static_cast<size_t>(n));
+  const std::string dir = self.substr(0, self.rfind('/') + 1);
+  if (self.substr(dir.size()) == "amb") return self;
+  return access((dir + "amb").c_str(), X_OK) == 0 ? dir + "amb" : std::string("amb");
 }
 
 struct Shard {
@@ -95,7 +103,7 @@ void write_shards(SlurmSweep& s) {
 }
 
 void write_script(SlurmSweep& s) {
-  const std::string amb = s.spec.slurm.amb_path.empty() ? self_path() : s.spec.slurm.amb_path;
+  const std::string amb = s.spec.slurm.amb_path.empty() ? default_amb() : s.spec.slurm.amb_path;
   s.script = s.dir + "/sweep.sbatch";
   std::ofstream f(s.script);
   f << "#!/bin/sh\n#SBATCH --job-name=" << s.name << "\n#SBATCH --output=" << s.dir << "/task_%a.log\n"
@@ -112,10 +120,17 @@ std::string submit(SlurmSweep& s, const std::string& array) {
   return id;
 }
 
-/// Array indices squeue lists for this sweep (pending, running, completing).
-std::set<std::size_t> listed_tasks(const SlurmSweep& s) {
+/// Array indices squeue lists for this sweep (pending, running, completing);
+/// none when squeue does not answer (a busy controller: nothing is judged
+/// ended on such a poll).
+std::optional<std::set<std::size_t>> listed_tasks(const SlurmSweep& s) {
   std::set<std::size_t> out;
-  const std::string text = shell("squeue -h -r -n " + shell_quoted(s.name) + " -o '%K %T'", "squeue");
+  std::string text;
+  try {
+    text = shell("squeue -h -r -n " + shell_quoted(s.name) + " -o '%K %T'", "squeue");
+  } catch (const NumericError&) {
+    return std::nullopt;
+  }
   std::size_t pos = 0;
   while (pos < text.size()) {
     const std::size_t end = text.find('\n', pos);
@@ -151,7 +166,7 @@ bool poll_once(SlurmSweep& s, const RunContext& ctx) {
     Shard& sh = s.shards[k];
     if (sh.complete) continue;
     import_rows(s, sh, ctx);
-    if (sh.complete || listed.count(k)) {
+    if (sh.complete || !listed || listed->count(k)) {
       all &= sh.complete;
       continue;
     }
