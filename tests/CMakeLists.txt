@@ -37,6 +37,7 @@ amb_unit_tests(test_plant rt/plant amb_plant amb_test_support)
 amb_unit_tests(test_loop rt/loop amb_loop amb_test_support)
 amb_unit_tests(test_io rt/io amb_io amb_test_support)
 amb_unit_tests(test_ident numerics/ident amb_ident)
+amb_unit_tests(test_sweep numerics/sweep amb_sweep)
 amb_unit_tests(test_campaign numerics/campaign amb_campaign amb_codec amb_test_support)
 amb_unit_tests(test_codec app/codec amb_codec)
 amb_unit_tests(test_app app amb_app)
@@ -115,6 +116,13 @@ if(Python3_FOUND)
   set_tests_properties(examples.readme_curl PROPERTIES LABELS integration TIMEOUT 900)
 endif()
 # The dashboard in Debian's chromium (playwright-core) against a real ambd.
+# Issue 17: a sweep on a real single-node Slurm cluster (munged, slurmctld,
+# slurmd started by the script as root; Debian slurm-wlm + munge, .ci/deps.sh):
+# rows bitwise equal to the local executor's, one task cancelled mid-way and
+# resubmitted. Fails, saying why, when the cluster cannot start.
+add_test(NAME slurm.sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sweep_cluster.sh $<TARGET_FILE:amb>)
+set_tests_properties(slurm.sweep PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+
 add_test(NAME browser.dashboard COMMAND ${CMAKE_COMMAND} -E env AMB_AMBD=$<TARGET_FILE:ambd>
   bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh)
 set_tests_properties(browser.dashboard PROPERTIES LABELS browser TIMEOUT 900 RUN_SERIAL TRUE)
