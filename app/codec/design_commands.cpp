@@ -299,7 +299,9 @@ json campbell_cl(const json& req) {
     const double amax = a.empty() ? 0.0 : *std::max_element(a.begin(), a.end());
     for (double& v : a) v = amax > 0 ? v / amax : 0.0;
     cj["critical_speeds"][i]["plane_amplitude"] = a;
+    cj["critical_speeds"][i]["mode_shape"] = shape_json(rc.model, q);
   }
+  cj["stations"] = stations_json(rc.model);
   cj["monitor_planes_m"] = json::array();
   for (int n : mon) cj["monitor_planes_m"].push_back(rc.model.node_z_m[static_cast<size_t>(n)]);
   return {{"pid", pid_json(rc.pid)}, {"loop", loop_json(rc.loop)}, {"campbell", cj}};

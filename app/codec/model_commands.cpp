@@ -95,6 +95,20 @@ void torsional_axial_json(const RotorDescription& rotor, int count, json& out) {
   out["axial_hz"] = hz(t.axial_rad_s);
 }
 
+// Each undamped planar mode (x plane; the y plane's is the same) as a shape
+// along the shaft, with the rotor's stations to mark: a planar mode moves on a
+// line, so its orbits are lines (whirl "line").
+json planar_shapes_json(const FemModel& m, const PlanarModes& pm, int count) {
+  json a = json::array();
+  const Eigen::Index half = m.n_dof() / 2;
+  for (Eigen::Index j = 0; j < pm.omega_rad_s.size() && j < count; ++j) {
+    CVec q = CVec::Zero(m.n_dof());
+    q.head(half) = pm.shapes.col(j).cast<cdouble>();
+    a.push_back({{"freq_hz", pm.omega_rad_s(j) / (2 * kPi)}, {"mode_shape", shape_json(m, q)}});
+  }
+  return {{"modes", a}, {"stations", stations_json(m)}};
+}
+
 void modes_json(const FemModel& m, const ModesOptions& o, json& out) {
   out["boundary"] = to_string(o.boundary);
   out["speed_rpm"] = o.speed_rpm;
@@ -105,6 +119,7 @@ void modes_json(const FemModel& m, const ModesOptions& o, json& out) {
   for (Eigen::Index j = 0; j < pm.omega_rad_s.size() && j < o.count; ++j)
     und.push_back(pm.omega_rad_s(j) / (2 * kPi));
   out["undamped_planar_hz"] = und;
+  if (o.shapes) out["undamped_planar_shapes"] = planar_shapes_json(m, pm, o.count);
   out["bending_hz"] = bending_frequencies_hz(m, o.boundary, o.count);
   out["modes"] = modes_to_json(m, damped_modes(m, o.boundary, rpm_to_rad_s(o.speed_rpm), 2 * o.count), o.shapes);
 }

@@ -1,5 +1,6 @@
 #include "app/codec/model_json.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "rt/core/error.hpp"
@@ -314,6 +315,36 @@ json modes_to_json(const FemModel& m, const std::vector<DampedMode>& modes, bool
     a.push_back(x);
   }
   return a;
+}
+
+json shape_json(const FemModel& m, const CVec& q) {
+  double largest = 0;
+  for (int k = 0; k < m.n_nodes(); ++k) largest = std::max(largest, orbit(q(m.dof_x(k)), q(m.dof_y(k))).major_m);
+  const double scale = largest > 0 ? 1.0 / largest : 0.0;
+  json x = json::array(), y = json::array(), major = json::array(), minor = json::array(), whirl = json::array();
+  for (int k = 0; k < m.n_nodes(); ++k) {
+    const cdouble a = scale * q(m.dof_x(k)), b = scale * q(m.dof_y(k));
+    const OrbitResponse o = orbit(a, b);
+    x.push_back({a.real(), a.imag()});
+    y.push_back({b.real(), b.imag()});
+    major.push_back(o.major_m);
+    minor.push_back(o.minor_m);
+    const double e = std::norm(a) + std::norm(b);
+    const double d = e > 0 ? 2.0 * (a * std::conj(b)).imag() / e : 0.0;
+    whirl.push_back(d > 0.05 ? "forward" : (d < -0.05 ? "backward" : "line"));
+  }
+  return {{"z_m", m.node_z_m}, {"x", x}, {"y", y}, {"major", major}, {"minor", minor}, {"whirl", whirl}};
+}
+
+json stations_json(const FemModel& m) {
+  auto z = [&m](const std::vector<int>& nodes) {
+    json a = json::array();
+    for (int n : nodes) a.push_back(m.node_z_m[static_cast<size_t>(n)]);
+    return a;
+  };
+  return {{"disks_m", z(m.disk_nodes)}, {"amb_actuators_m", z(m.amb_actuator_nodes)},
+          {"amb_sensors_m", z(m.amb_sensor_nodes)}, {"monitor_planes_m", z(m.monitor_nodes)},
+          {"length_m", m.node_z_m.empty() ? 0.0 : m.node_z_m.back()}};
 }
 
 json to_json(const CampbellResult& c) {

@@ -33,6 +33,15 @@ Mat matrix_from_json(const nlohmann::json& j, const std::string& field);
 nlohmann::json modes_to_json(const model::FemModel& m, const std::vector<model::DampedMode>& modes,
                              bool with_shapes);
 nlohmann::json to_json(const model::CampbellResult& c);
+/// A displacement shape (n_dof) along the shaft, scaled so the largest orbit
+/// major semi-axis over the nodes is 1: {z_m, x: [[re, im]], y: [[re, im]],
+/// major, minor, whirl} per node. Node k moves as x(t) = Re(X e^{i w t}),
+/// y(t) = Re(Y e^{i w t}); whirl "forward" (turns with the spin, directivity
+/// 2 Im(X conj Y) / (|X|^2 + |Y|^2) > 0.05), "backward" (< -0.05) or "line".
+nlohmann::json shape_json(const model::FemModel& m, const CVec& q);
+/// Where the shape view marks the rotor's features: {disks_m, amb_actuators_m,
+/// amb_sensors_m, monitor_planes_m, length_m}, axial positions of their nodes.
+nlohmann::json stations_json(const model::FemModel& m);
 /// Where a load was applied: {position_m, applied: "node", node, node_z_m} or
 /// {position_m, applied: "shape-functions", element, nodes: [l, r], nodes_z_m, xi, weights}.
 nlohmann::json to_json(const model::FemModel& m, const model::LoadPoint& p);

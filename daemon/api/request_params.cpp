@@ -65,6 +65,18 @@ double number_query(const Request& r, const std::string& k, double def, double l
   }
 }
 
+std::string choice_query(const Request& r, const std::string& k, const std::string& def,
+                         const std::vector<std::string>& allowed) {
+  auto it = r.query.find(k);
+  if (it == r.query.end() || it->second.empty()) return def;
+  for (const auto& a : allowed)
+    if (a == it->second) return a;
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+  throw ApiError(400, "Bad query parameter", "query parameter " + k + " must be one of " + list, "",
+                 {{"parameter", k}, {"allowed", allowed}});
+}
+
 int limit_query(const Request& r) { return static_cast<int>(number_query(r, "limit", 50, 1, 500)); }
 
 std::optional<std::int64_t> cursor_query(const Request& r) {

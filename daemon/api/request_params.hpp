@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "daemon/api/http_types.hpp"
 #include "daemon/storage/store.hpp"
@@ -17,6 +18,9 @@ namespace amb::daemon {
 std::int64_t id_param(const std::map<std::string, std::string>& p, const char* name = "id");
 /// ?k= as a number in [lo, hi], `def` when absent; 400 problem {parameter, minimum, maximum} otherwise.
 double number_query(const Request& r, const std::string& k, double def, double lo, double hi);
+/// ?k= as one of `allowed`, `def` when absent; 400 problem {parameter, allowed} otherwise.
+std::string choice_query(const Request& r, const std::string& k, const std::string& def,
+                         const std::vector<std::string>& allowed);
 /// ?limit= (default 50, 1..500).
 int limit_query(const Request& r);
 /// ?cursor= as handed out in next_cursor.

@@ -114,6 +114,8 @@ Response model_modes(const Request& req, Services& s, const PathParams& p) {
   json r = {{"rotor", m.at("rotor")}};
   r["speed_rpm"] = number_query(req, "speed_rpm", 0, 0, kModelMaxRpm);
   if (req.has_query("count")) r["count"] = static_cast<int>(number_query(req, "count", 8, 1, kModesMaxCount));
+  r["shapes"] = choice_query(req, "shapes", "false", {"true", "false"}) == "true";
+  r["boundary"] = choice_query(req, "boundary", "free-free", {"free-free", "supported", "amb-levitated"});
   return json_response(200, codec::run_model_command("modes", r));
 }
 

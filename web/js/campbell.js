@@ -4,9 +4,12 @@
 // Branches are coloured by damping (ratio zeta or log decrement delta = 2 pi zeta / sqrt(1 - zeta^2)) in
 // the bands API 684 reads them by, and each critical speed gets its amplification factor AF = 1 / (2 zeta)
 // and, against an operating range the user enters, its separation margin and the margin API 684 asks for.
+// A click on a critical speed (its table row, or its mark on the plot) opens its mode shape (mode_shape.js),
+// beside the undamped planar modes of the supported rotor (GET /api/v1/models/{id}/modes?shapes=true).
 
 import { api, fmt, el, status } from './api.js';
 import { makePlot } from './plots.js';
+import { ModeShapeView } from './mode_shape.js';
 
 const $ = (id) => document.getElementById(id);
 const PALETTE = ['#1f6feb', '#cf222e', '#1a7f37', '#8250df', '#bf8700', '#0a7ea4', '#d1242f', '#57606a'];
@@ -38,6 +41,9 @@ function zetaAt(speeds, b, rpm) {
   return z[i - 1] + t * (z[i] - z[i - 1]);
 }
 
+/** How a critical speed is named in the mode-shape select. */
+export const criticalLabel = (c) => `critical ${fmt(c.speed_rpm, 5)} rpm, branch ${c.branch} ${c.whirl} (closed loop)`;
+
 export class CampbellPanel {
   constructor({ app }) {
     this.app = app;
@@ -51,6 +57,8 @@ export class CampbellPanel {
     $('campbell-form').colour_by.addEventListener('change', redraw);
     for (const n of ['op_min_rpm', 'op_max_rpm']) $('campbell-form')[n].addEventListener('input', redraw);
     $('model-create').addEventListener('click', () => this.createModel());
+    this.shapes = new ModeShapeView();
+    this.planar = null;
     this.makeEmpty();
   }
 
@@ -88,6 +96,8 @@ export class CampbellPanel {
     try {
       const { data } = await api(`/api/v1/models/${encodeURIComponent(id)}/campbell?${q}`);
       this.data = data;
+      const planar = await api(`/api/v1/models/${encodeURIComponent(id)}/modes?shapes=true&boundary=supported&count=4`);
+      this.planar = planar.data && planar.data.undamped_planar_shapes;
       this.draw();
     } catch { /* status bar */ }
   }
@@ -137,6 +147,7 @@ export class CampbellPanel {
         { label: '1x', stroke: '#57606a', width: 1.5, points: { show: false } },
       ],
       hooks: {
+        ready: [(u) => u.over.addEventListener('click', (ev) => this.clickPlot(u, ev, marks))],
         draw: [(u) => {
           const ctx = u.ctx;
           ctx.save();
@@ -207,5 +218,37 @@ export class CampbellPanel {
         return span;
       })));
     $('campbell-plot').dataset.colourBy = by;
+    this.shapeItems(crit, d.stations);
+  }
+
+  // The shapes the mode-shape view offers: each critical speed's closed-loop mode, then the undamped planar
+  // modes; a click on a critical speed's row selects its shape.
+  shapeItems(crit, stations) {
+    const items = crit.filter((c) => c.mode_shape).map((c) => ({ label: criticalLabel(c), shape: c.mode_shape, stations }));
+    const p = this.planar;
+    if (p && Array.isArray(p.modes)) {
+      p.modes.forEach((m, k) => items.push({ label: `undamped planar ${k + 1}: ${fmt(m.freq_hz, 4)} Hz (supported, standstill)`,
+        shape: m.mode_shape, stations: p.stations }));
+    }
+    this.shapes.setItems(items);
+    $('critical-speeds').querySelectorAll('tbody tr').forEach((tr, k) => {
+      tr.addEventListener('click', () => { this.shapes.showLabel(criticalLabel(crit[k])); this.markRow(k); });
+    });
+  }
+
+  markRow(k) {
+    $('critical-speeds').querySelectorAll('tbody tr').forEach((tr, i) => tr.classList.toggle('selected', i === k));
+  }
+
+  // A click on the plot near a critical speed's mark (within 12 px) opens its shape.
+  clickPlot(u, ev, marks) {
+    const r = u.over.getBoundingClientRect();
+    const px = ev.clientX - r.left, py = ev.clientY - r.top;
+    let best = -1, dist = 12;
+    marks.forEach((c, i) => {
+      const dd = Math.hypot(u.valToPos(c.speed_rpm, 'x') - px, u.valToPos(c.freq_hz, 'y') - py);
+      if (dd < dist) { dist = dd; best = i; }
+    });
+    if (best >= 0) this.shapes.showLabel(criticalLabel(marks[best]));
   }
 }
