@@ -47,12 +47,18 @@ struct RunContext {
   std::function<void(const nlohmann::json& row)> point;     ///< may be empty
   const std::atomic<bool>* abort = nullptr;                 ///< may be null
   campaign::RigDriver* rig = nullptr;                       ///< the live rig, may be null
+  /// Bulk samples beside the rows (a run-up's full spectra): meta says what
+  /// they are, data is stored as a float32 blob. May be empty.
+  std::function<void(const nlohmann::json& meta, const std::vector<float>& data)> blob;
 
   void report(double done, double total) const {
     if (progress) progress(done, total);
   }
   void emit(const nlohmann::json& row) const {
     if (point) point(row);
+  }
+  void emit_blob(const nlohmann::json& meta, const std::vector<float>& data) const {
+    if (blob) blob(meta, data);
   }
   /// Throws RunAborted when abort is set.
   void check_abort() const {

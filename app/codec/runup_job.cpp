@@ -67,11 +67,26 @@ RunupJob runup_job_from_json(const json& req, std::optional<campaign::SimRig> ri
   return job;
 }
 
+namespace {
+
+// The row's full spectra, planes one after the other (amb1, disk, amb2), as
+// one blob: a line of the cascade.
+void emit_spectrum(const RunContext& ctx, const campaign::RunupRow& row) {
+  std::vector<float> data;
+  for (const auto& s : row.spectrum) data.insert(data.end(), s.amplitude_m.begin(), s.amplitude_m.end());
+  ctx.emit_blob({{"kind", "full_spectrum"}, {"index", row.index}, {"t_s", row.t_s}, {"speed_rpm", row.speed_rpm},
+                 {"df_hz", row.spectrum[0].df_hz}, {"bins", row.spectrum[0].bins}, {"planes", 3}},
+                data);
+}
+
+}  // namespace
+
 json run_runup_job(const RunupJob& job, const RunContext& ctx, const std::vector<double>* baseline_rpm) {
   const campaign::RunupConfig& c = job.plan.config;
   if (job.live && ctx.rig == nullptr) throw ConfigError("/live", "only ambd has a live rig; the CLI simulates its own");
   const auto t0 = std::chrono::steady_clock::now();
   const auto on_row = [&](const campaign::RunupRow& row) {
+    if (ctx.blob && row.spectrum[0].bins > 0) emit_spectrum(ctx, row);  // stored before the row is heard of
     ctx.emit(runup_row_json(row));
     ctx.report(row.speed_rpm, c.max_rpm);
   };

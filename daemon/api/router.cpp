@@ -9,6 +9,7 @@
 
 #include "daemon/api/csv.hpp"
 #include "daemon/api/request_params.hpp"
+#include "daemon/api/cascade_routes.hpp"
 #include "daemon/api/rig_routes.hpp"
 #include "daemon/api/token_routes.hpp"
 #include "rt/core/error.hpp"
@@ -359,6 +360,7 @@ Router::Router() {
       {"GET", "/api/v1/runs/{id}/result", V, run_result, C},
       {"GET", "/api/v1/runs/{id}/points", V, run_points, C},
       {"GET", "/api/v1/runs/{id}/samples", V, run_samples, C},
+      {"GET", "/api/v1/runs/{id}/cascade", V, run_cascade, C},
       {"GET", "/api/v1/stream", V, stream_without_upgrade},
       {"GET", "/api/v1/tokens", O, list_tokens},
       {"GET", "/api/v1/tokens/audit", O, token_audit},

@@ -5,6 +5,8 @@
 // `record` kind record_run.cpp.
 #include "daemon/runs/run_manager.hpp"
 
+#include "daemon/storage/run_spectra.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -428,6 +430,9 @@ void RunManager::run_function(const std::shared_ptr<Active>& shared) {
   codec::RunContext ctx;
   ctx.progress = [this, r = &run](double done, double total) { on_progress(*r, done, total); };
   ctx.point = [this, r = &run](const json& row) { on_point(*r, row); };
+  ctx.blob = [this, r = &run](const json& meta, const std::vector<float>& data) {
+    if (!r->finalized) insert_spectrum(store_.db(), r->id, meta, data);
+  };
   ctx.abort = &run.abort;
   if (run.owns_rig && rig_ != nullptr) {
     // The watch's flag is the run's abort flag, and keeps the run alive (aliasing).

@@ -160,6 +160,15 @@ void RunupTracker::open_block(double speed_rad_s) {
   in_block_ = true;
 }
 
+// The cascade's line of this block: the sample rate from the ticks the block
+// spans (a live loop may skip ticks), the spectrum of each plane's samples.
+void RunupTracker::block_spectra(RunupRow& row) const {
+  if (n_block_ < 4 || prev_tick_ <= block_first_tick_) return;
+  const double fs = static_cast<double>(n_block_ - 1) / (static_cast<double>(prev_tick_ - block_first_tick_) * ts_);
+  for (size_t p = 0; p < 3; ++p)
+    row.spectrum[p] = full_spectrum(block_orbit_.x_m[p], block_orbit_.y_m[p], fs, c_.spectrum_max_hz);
+}
+
 void RunupTracker::close_block() {
   const auto r = fit_.solve();
   RunupRow row;
@@ -176,6 +185,7 @@ void RunupTracker::close_block() {
     pr.phase_rad = std::arg(X);
     pr.radius_m = radius_[p];
   }
+  block_spectra(row);
   out_.rows.push_back(row);
   block_orbit_.speed_rpm = row.speed_rpm;
   const double sum = row.planes[0].amp_m + row.planes[1].amp_m + row.planes[2].amp_m;
@@ -205,6 +215,7 @@ bool RunupTracker::add(const loop::TelemetryFrame& f) {
   if (!in_block_) {
     if (rad_s_to_rpm(f.speed_rad_s) < c_.min_speed_rpm) return false;
     open_block(f.speed_rad_s);
+    block_first_tick_ = f.tick;
   }
   std::array<double, 6> x{};
   for (size_t i = 0; i < 6; ++i) x[i] = f.monitored_m[i];

@@ -36,6 +36,7 @@
 #include <string>
 #include <vector>
 
+#include "numerics/campaign/full_spectrum.hpp"
 #include "numerics/campaign/rig_session.hpp"
 #include "numerics/ident/sine_fit.hpp"
 #include "numerics/model/analysis.hpp"
@@ -59,6 +60,7 @@ struct RunupConfig {
   double min_prominence = 0.3;       ///< fraction of a peak's height
   double op_min_rpm = 8000.0, op_max_rpm = 10000.0;  ///< API 684 operating range
   double rated_rpm = 10000.0;
+  double spectrum_max_hz = 1000.0;   ///< the cascade's full spectra: bins up to +-this
 };
 
 /// Throws ConfigError (/max_rpm above rated, /accel_rpm_s <= 0, ...).
@@ -78,6 +80,9 @@ struct RunupRow {
   double t_s = 0.0;        ///< block middle
   double speed_rpm = 0.0;  ///< block mean
   std::array<PlaneResponse, 3> planes{};
+  /// The block's full spectrum per plane (full_spectrum.hpp: x + j y, Hann,
+  /// the block's whole revolutions): one line of the cascade.
+  std::array<FullSpectrum, 3> spectrum{};
 };
 
 /// Raw orbit samples of one tracking block (all motion, not only 1x).
@@ -142,6 +147,7 @@ class RunupTracker {
  private:
   void open_block(double speed_rad_s);
   void close_block();
+  void block_spectra(RunupRow& row) const;
   RunupConfig c_;
   double ts_;
   RunupResult out_;
@@ -150,6 +156,7 @@ class RunupTracker {
   bool first_frame_ = true, in_block_ = false, have_low_ = false;
   double block_end_theta_ = 0, t_sum_ = 0, w_sum_ = 0, max_sum_ = -1;
   long n_block_ = 0;
+  std::uint64_t block_first_tick_ = 0;
   ident::SineFit<6> fit_;
   std::array<double, 3> radius_{};
   OrbitSnapshot block_orbit_, low_orbit_, max_orbit_;

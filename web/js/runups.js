@@ -6,6 +6,7 @@ import { fmt, fmtTime, el } from './api.js';
 import { makePlot, PLANES, logSafe, logAxisValues, logRange } from './plots.js';
 import { startRun, watchRun, runResult, listRuns, TERMINAL } from './runs.js';
 import { RunupViews, runRows } from './runup_views.js';
+import { CascadeView } from './cascade.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -29,6 +30,7 @@ export class RunupPanel {
     $('runup-baseline').addEventListener('change', (ev) => this.chooseBaseline(ev.target.value || null));
     this.makePlot();
     this.views = new RunupViews();
+    this.cascade = new CascadeView();
   }
 
   updateButtons() {
@@ -116,6 +118,7 @@ export class RunupPanel {
       const [result, rows] = await Promise.all([runResult(id), runRows(id)]);
       this.focus = { id, result };
       this.views.setRun({ id, rows, result });
+      this.cascade.load(id, result);
       if (this.baseline && !this.views.baseline) await this.chooseBaseline(this.baseline);
       this.live = null;
       $('runup-plot-title').textContent = `run #${id}`;
