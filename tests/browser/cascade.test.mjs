@@ -1,28 +1,20 @@
 // Full-spectrum cascade (issue 16): a run-up from the form stores a full spectrum per tracking block, served
 // by GET /api/v1/runs/{id}/cascade (JSON and binary float32) and drawn as a heat map on the run-up view. The
-// synchronous response is forward whirl at +1x: in most rows above 1,000 rpm the brightest cell the page
+// synchronous response is forward whirl at +1x (a 60 s run-up, drawn in under 1 s): in most rows above 1,000 rpm the brightest cell the page
 // draws sits on the bin of +rpm/60, and it is the REST answer's largest bin. Draw time goes to perf.json.
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { startDaemon, launchBrowser, openDashboard, unexpectedErrors, shot, showTab, waitRunDone, rest, recordPerf } from './lib/harness.mjs';
+import { useDashboard, unexpectedErrors, shot, showTab, waitRunDone, rest, recordPerf } from './lib/harness.mjs';
 
-let daemon, browser, page, context, errors;
-before(async () => {
-  daemon = await startDaemon();
-  browser = await launchBrowser();
-  ({ page, context, errors } = await openDashboard(browser, daemon, { hash: '#runups' }));
-});
-after(async () => {
-  if (context) await context.close();
-  if (browser) await browser.close();
-  if (daemon) await daemon.stop();
-});
+const dash = useDashboard({ hash: '#runups' });
 
 test('the cascade of a run-up has its energy at +1x (forward whirl), drawn from the REST numbers', { timeout: 360000 }, async () => {
+  const { page, daemon, errors } = dash;
   await showTab(page, 'runups');
-  await page.fill('#runup-form [name=max_rpm]', '6000');
-  await page.fill('#runup-form [name=accel_rpm_s]', '1000');
+  // a 60 s run-up (the issue's size for the draw-time goal): 10,000 rpm at 10,000/60 rpm/s
+  await page.fill('#runup-form [name=max_rpm]', '10000');
+  await page.fill('#runup-form [name=accel_rpm_s]', String(10000 / 60));
   await page.fill('#runup-form [name=unbalance_kg_m]', '1e-5');
   const n = await page.evaluate(() => window.__amb.problems().length);
   await page.click('#runup-start');
@@ -59,6 +51,7 @@ test('the cascade of a run-up has its energy at +1x (forward whirl), drawn from 
   assert.ok(fast.length >= 20, `${fast.length} rows above 1,000 rpm`);
   assert.ok(at1x.length >= 0.8 * fast.length, 'the energy is at 1x');
   assert.ok(fwdOverBwd.length >= 0.9 * fast.length, 'unbalance whirls forward');
+  assert.ok(shown.drawMs < 1000, `a 60 s run-up's cascade draws in under 1 s (${shown.drawMs.toFixed(0)} ms)`);
   // the binary form carries the same float32 numbers
   const b = await fetch(`${daemon.url}/api/v1/runs/${id}/cascade?plane=disk&format=binary`);
   assert.equal(b.status, 200);

@@ -6,23 +6,14 @@
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { startDaemon, launchBrowser, openDashboard, unexpectedErrors, shot, showTab, rest } from './lib/harness.mjs';
+import { useDashboard, unexpectedErrors, shot, showTab, rest } from './lib/harness.mjs';
 
-let daemon, browser, page, context, errors;
-before(async () => {
-  daemon = await startDaemon();
-  browser = await launchBrowser();
-  ({ page, context, errors } = await openDashboard(browser, daemon, { hash: '#campbell' }));
-});
-after(async () => {
-  if (context) await context.close();
-  if (browser) await browser.close();
-  if (daemon) await daemon.stop();
-});
+const dash = useDashboard({ hash: '#campbell' });
 
 const nearest = (zs, z) => zs.reduce((b, v, k) => (Math.abs(v - z) < Math.abs(zs[b] - z) ? k : b), 0);
 
 test('the 1st critical speed opens its mode shape: the disk moves most, drawn as the REST numbers', { timeout: 180000 }, async () => {
+  const { page, daemon, errors } = dash;
   await showTab(page, 'campbell');
   await page.click('#model-create');
   await page.waitForFunction(() => document.getElementById('model-select').value !== '', null, { timeout: 10000 });
@@ -70,6 +61,7 @@ test('the 1st critical speed opens its mode shape: the disk moves most, drawn as
 });
 
 test('undamped planar mode shapes from /modes?shapes=true, and bad query input as problem+json', { timeout: 60000 }, async () => {
+  const { page, daemon, errors } = dash;
   const id = await page.evaluate(() => document.getElementById('model-select').value);
   const r = await rest(daemon, 'GET', `/api/v1/models/${id}/modes?shapes=true&boundary=supported&count=4`);
   assert.equal(r.status, 200);

@@ -11,6 +11,7 @@ import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { before, after } from 'node:test';
 
 export const REPO = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../../..');
 export const AMBD = process.env.AMB_AMBD || path.join(REPO, 'build/daemon/ambd');
@@ -185,4 +186,23 @@ export async function openapiMentions(daemon, word) {
     const r = await rest(daemon, 'GET', '/api/v1/openapi.json');
     return r.status === 200 && r.text.includes(`"${word}"`);
   } catch { return false; }
+}
+
+/**
+ * One daemon, one browser and the dashboard for a test file: registers node:test's before/after and returns
+ * the object they fill ({daemon, browser, page, context, errors}), to read inside the tests.
+ */
+export function useDashboard({ hash = '', daemonOptions = {} } = {}) {
+  const s = {};
+  before(async () => {
+    s.daemon = await startDaemon(daemonOptions);
+    s.browser = await launchBrowser();
+    Object.assign(s, await openDashboard(s.browser, s.daemon, { hash }));
+  });
+  after(async () => {
+    if (s.context) await s.context.close();
+    if (s.browser) await s.browser.close();
+    if (s.daemon) await s.daemon.stop();
+  });
+  return s;
 }
