@@ -16,6 +16,7 @@
 // the project's relative Riccati residuals, octave_median_ms from the file.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -47,20 +48,36 @@ json read(const std::filesystem::path& p) {
   return json::parse(f);
 }
 
+/// Wall time of each step of the last run [ms], as the script's last_run_steps_s.
+struct StepTimes {
+  double lqr = 0, kalman = 0, lqg_freqresp = 0, gramians_hsv = 0, reduction = 0;
+};
+
 struct ChainOut {
   Mat K, L;
+  StepTimes steps;
   double k_residual = 0, l_residual = 0;  ///< relative Riccati residuals (numerics/design/riccati.hpp)
   double checksum = 0;
 };
 
 Mat dc_gain(const StateSpace& s) { return s.D - s.C * s.A.partialPivLu().solve(s.B); }
 
+double ms_since(std::chrono::steady_clock::time_point& t) {
+  const auto now = std::chrono::steady_clock::now();
+  const double ms = std::chrono::duration<double, std::milli>(now - t).count();
+  t = now;
+  return ms;
+}
+
 ChainOut chain(const StateSpace& g, const Eigen::VectorXd& w) {
   namespace d = amb::design;
   const Eigen::Index n = g.A.rows();
   ChainOut out;
+  auto t = std::chrono::steady_clock::now();
   const auto lq = d::lqr(g.A, g.B, g.C.transpose() * g.C, 0.1 * Mat::Identity(2, 2));
+  out.steps.lqr = ms_since(t);
   const auto kf = d::kalman(g.A, Mat::Identity(n, n), g.C, 150.0 * Mat::Identity(n, n), 0.05 * Mat::Identity(2, 2));
+  out.steps.kalman = ms_since(t);
   out.K = lq.K;
   out.L = kf.L;
   out.k_residual = lq.residual_rel;
@@ -68,15 +85,18 @@ ChainOut chain(const StateSpace& g, const Eigen::VectorXd& w) {
   const StateSpace kc{g.A - g.B * out.K - out.L * g.C, out.L, -out.K, Mat::Zero(2, 2), {}, {}};
   const auto hg = d::frequency_response(g, w);
   const auto hk = d::frequency_response(kc, w);
+  out.steps.lqg_freqresp = ms_since(t);
   const auto gg = d::gramians(g);
   const auto gk = d::gramians(kc);
   const auto hsv_g = d::hankel_singular_values(g);
   const auto hsv_k = d::hankel_singular_values(kc);
+  out.steps.gramians_hsv = ms_since(t);
   const auto bt = d::reduce(kc, 6, d::ReductionMethod::kTruncation);
   const auto spa = d::reduce(kc, 6, d::ReductionMethod::kSingularPerturbation);
   out.checksum = std::abs(hg.back()(0, 0)) + std::abs(hk.back()(0, 0)) + hsv_g(0) + hsv_k(0) + bt.hinf_error +
                  spa.hinf_error + dc_gain(kc).norm() + dc_gain(bt.sys).norm() + dc_gain(spa.sys).norm() +
                  gg.Wc(0, 0) + gk.Wo(0, 0);
+  out.steps.reduction = ms_since(t);
   return out;
 }
 
@@ -111,6 +131,11 @@ void register_plants() {
                                    state.counters["K_residual"] = out.k_residual;
                                    state.counters["L_residual"] = out.l_residual;
                                    state.counters["octave_median_ms"] = octave_ms;
+                                   state.counters["lqr_ms"] = out.steps.lqr;
+                                   state.counters["kalman_ms"] = out.steps.kalman;
+                                   state.counters["lqg_freqresp_ms"] = out.steps.lqg_freqresp;
+                                   state.counters["gramians_hsv_ms"] = out.steps.gramians_hsv;
+                                   state.counters["reduction_ms"] = out.steps.reduction;
                                  })
         ->Unit(benchmark::kMillisecond);
   }
