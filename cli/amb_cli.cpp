@@ -34,7 +34,9 @@ commands (model core):
   preset      print a preset rotor description (--preset paper-rig | paper-rig-nominal)
   modes       natural frequencies and modes (--boundary, --speed-rpm, --count, --shapes; --torsional adds
               the torsional and axial frequencies, apart)
-  campbell    Campbell diagram and critical speeds (--speeds FROM:TO:N, --branches, --basis)
+  campbell    Campbell diagram and critical speeds (--speeds FROM:TO:N, --branches, --basis); tabulated
+              bearing coefficients read at the rotor speed or, with --coefficients-at mode-frequency,
+              at each mode's own frequency (also for modes)
   unbalance   steady-state unbalance response, API 684 AF and separation margin
               (--unbalance POS_M:ME_KGM[:PHASE_DEG] repeatable, --speeds, --op-range MIN:MAX)
   update      calibration: fit rotor parameters (JSON pointers with bounds, e.g. /ambs/1/sensor_position_m)
@@ -179,6 +181,7 @@ void apply_option(const std::vector<std::string>& args, size_t& i, CommandLine& 
   else if (a == "--torsional") over["torsional_axial"] = true;
   else if (a == "--branches") over["branches"] = static_cast<int>(number(value(), a));
   else if (a == "--basis") over["basis_modes"] = static_cast<int>(number(value(), a));
+  else if (a == "--coefficients-at") over["coefficients"]["evaluated_at"] = value();
   else if (a == "--modes") over["n_modes"] = static_cast<int>(number(value(), a));
   else if (a == "--zeta") over["flexible_zeta"] = number(value(), a);
   else if (a == "--force-at") over["force_positions_m"].push_back(number(value(), a));

@@ -69,17 +69,41 @@ json model_summary(const FemModel& m) {
 // Each command: the request decoded once into typed options (after the
 // schema check), then a typed run on the assembled model.
 
+// Where tabulated support coefficients are read (schema: "coefficients").
+CoefficientEvaluation coefficient_evaluation(const json& req) {
+  CoefficientEvaluation e;
+  if (!req.contains("coefficients")) return e;
+  const auto& c = req.at("coefficients");
+  if (c.value("evaluated_at", std::string("rotor-speed")) == "mode-frequency") e.at = CoefficientEvaluation::At::kModeFrequency;
+  e.tolerance = c.value("tolerance", e.tolerance);
+  e.max_iterations = c.value("max_iterations", e.max_iterations);
+  validate(e);
+  return e;
+}
+
+// What the answer says about it: the choice, and for the fixed point its
+// tolerance, limit and how many modes (branch points) did not converge.
+json coefficient_evaluation_json(const FemModel& m, const CoefficientEvaluation& e, int not_converged) {
+  const bool per_mode = e.at == CoefficientEvaluation::At::kModeFrequency;
+  json j = {{"frequency_dependent", m.frequency_dependent()},
+            {"evaluated_at", per_mode ? "mode-frequency" : "rotor-speed"}};
+  if (per_mode)
+    j.update({{"tolerance", e.tolerance}, {"max_iterations", e.max_iterations}, {"not_converged", not_converged}});
+  return j;
+}
+
 struct ModesOptions {
   Boundary boundary = Boundary::kFreeFree;
   double speed_rpm = 0.0;
   int count = 10;
   bool shapes = false;
   bool torsional_axial = false;
+  CoefficientEvaluation coefficients;
 };
 
 ModesOptions modes_options(const json& req) {
   return {boundary_of(req, Boundary::kFreeFree), req.value("speed_rpm", 0.0), req.value("count", 10),
-          req.value("shapes", false), req.value("torsional_axial", false)};
+          req.value("shapes", false), req.value("torsional_axial", false), coefficient_evaluation(req)};
 }
 
 // The torsional and axial modes, apart from the lateral ones (their own
@@ -100,13 +124,20 @@ void modes_json(const FemModel& m, const ModesOptions& o, json& out) {
   out["speed_rpm"] = o.speed_rpm;
   // Undamped planar frequencies are what an impulse test measures; the
   // damped modes at speed carry whirl and damping.
-  const auto pm = planar_modes(m, o.boundary);
+  // Tabulated supports: the undamped modes with them read at the speed.
+  const double w = rpm_to_rad_s(o.speed_rpm);
+  const auto pm = planar_modes(m, o.boundary, w);
   json und = json::array();
   for (Eigen::Index j = 0; j < pm.omega_rad_s.size() && j < o.count; ++j)
     und.push_back(pm.omega_rad_s(j) / (2 * kPi));
   out["undamped_planar_hz"] = und;
   out["bending_hz"] = bending_frequencies_hz(m, o.boundary, o.count);
-  out["modes"] = modes_to_json(m, damped_modes(m, o.boundary, rpm_to_rad_s(o.speed_rpm), 2 * o.count), o.shapes);
+  const auto modes = damped_modes(m, o.boundary, w, 2 * o.count, o.coefficients);
+  const bool per_mode = m.frequency_dependent() && o.coefficients.at == CoefficientEvaluation::At::kModeFrequency;
+  out["modes"] = modes_to_json(m, modes, o.shapes, per_mode);
+  out["coefficients"] = coefficient_evaluation_json(
+      m, o.coefficients,
+      static_cast<int>(std::count_if(modes.begin(), modes.end(), [](const DampedMode& d) { return !d.coefficients_converged; })));
 }
 
 struct UnbalanceOptions {
@@ -188,6 +219,20 @@ void unbalance_json(const RotorDescription& rotor, const FemModel& m, const Unba
     peaks.push_back({{"plane", names[k]}, {"peaks", pk}});
   }
   out["api684"] = {{"operating_range_rpm", {op_min, op_max}}, {"planes", peaks}};
+}
+
+void campbell_json(const FemModel& m, const json& req, json& out) {
+  const Boundary b = boundary_of(req, Boundary::kSupported);
+  const CoefficientEvaluation e = coefficient_evaluation(req);
+  const auto c = branches_named(
+      [&] { return campbell(m, b, request_speeds(req), req.value("branches", 8), req.value("basis_modes", 24), e); });
+  const bool per_mode = m.frequency_dependent() && e.at == CoefficientEvaluation::At::kModeFrequency;
+  int not_converged = 0;
+  for (const auto& br : c.branches)
+    not_converged += static_cast<int>(std::count(br.coefficients_converged.begin(), br.coefficients_converged.end(), false));
+  out["boundary"] = to_string(b);
+  out["campbell"] = to_json(c, per_mode);
+  out["coefficients"] = coefficient_evaluation_json(m, e, not_converged);
 }
 
 PlaneModelOptions reduce_options(const json& req, const FemModel& m) {
@@ -283,11 +328,7 @@ json run_model_command(const std::string& cmd, const json& req) {
     modes_json(m, o, out);
     if (o.torsional_axial) torsional_axial_json(rotor, o.count, out);
   } else if (cmd == "campbell") {
-    const Boundary b = boundary_of(req, Boundary::kSupported);
-    const auto c = branches_named(
-        [&] { return campbell(m, b, request_speeds(req), req.value("branches", 8), req.value("basis_modes", 24)); });
-    out["boundary"] = to_string(b);
-    out["campbell"] = to_json(c);
+    campbell_json(m, req, out);
   } else if (cmd == "unbalance") {
     unbalance_json(rotor, m, unbalance_options(req, m), out);
   } else if (cmd == "update") {

@@ -25,6 +25,85 @@ void put_opt(json& j, const char* key, const std::optional<double>& v) {
   if (v) j[key] = *v;
 }
 
+// A coefficient table (numerics/model/coefficient_table.hpp) from an object
+// whose coefficients are numbers (constants) or arrays (one value per
+// frequency), with frequencies under "<key>_rad_s" or "<key>_rpm". None when
+// no frequencies are given; an array coefficient then has no table to belong
+// to. Lengths, order and signs are checked by model::validate, with pointers.
+std::optional<CoefficientTable> table_from_json(const json& j, const std::string& field, const std::string& key,
+                                                const char* interpolation_key, const std::vector<std::string>& columns,
+                                                const std::vector<double>& constants) {
+  const std::string rad = key + "_rad_s", rpm = key + "_rpm";
+  if (j.contains(rad) && j.contains(rpm)) throw ConfigError(field + "/" + rpm, "give " + rad + " or " + rpm + ", not both");
+  if (!j.contains(rad) && !j.contains(rpm)) {
+    for (const auto& c : columns)
+      if (j.contains(c) && j.at(c).is_array())
+        throw ConfigError(field + "/" + c, "a table of values needs its frequencies (" + rad + " or " + rpm + ")");
+    return std::nullopt;
+  }
+  CoefficientTable t;
+  t.given_in_rpm = j.contains(rpm);
+  for (double v : j.at(t.given_in_rpm ? rpm : rad).get<std::vector<double>>())
+    t.frequency_rad_s.push_back(t.given_in_rpm ? rpm_to_rad_s(v) : v);
+  for (size_t c = 0; c < columns.size(); ++c) {
+    const bool array = j.contains(columns[c]) && j.at(columns[c]).is_array();
+    t.columns.push_back(array ? j.at(columns[c]).get<std::vector<double>>()
+                              : std::vector<double>(t.frequency_rad_s.size(), constants[c]));
+  }
+  if (j.value(interpolation_key, std::string("linear")) == "pchip") t.interpolation = Interpolation::kPchip;
+  return t;
+}
+
+// A table back as the description gave it: frequencies in its unit, every
+// coefficient as an array.
+void put_table(json& j, const CoefficientTable& t, const std::string& key, const char* interpolation_key,
+               const std::vector<std::string>& columns) {
+  std::vector<double> f;
+  for (double w : t.frequency_rad_s) f.push_back(t.given_in_rpm ? rad_s_to_rpm(w) : w);
+  j[key + (t.given_in_rpm ? "_rpm" : "_rad_s")] = f;
+  for (size_t c = 0; c < columns.size(); ++c) j[columns[c]] = t.columns[c];
+  j[interpolation_key] = t.interpolation == Interpolation::kPchip ? "pchip" : "linear";
+}
+
+LinearBearing bearing_from_json(const json& b, const std::string& f) {
+  LinearBearing x;
+  get(b, "name", x.name);
+  get(b, "position_m", x.position_m);
+  double* k[8] = {&x.kxx, &x.kxy, &x.kyx, &x.kyy, &x.cxx, &x.cxy, &x.cyx, &x.cyy};
+  const auto& names = bearing_table_columns();
+  for (size_t c = 0; c < 8; ++c)
+    if (b.contains(names[c]) && b.at(names[c]).is_number()) *k[c] = b.at(names[c]).get<double>();
+  x.table = table_from_json(b, f, "frequency", "interpolation", names, {x.kxx, x.kxy, x.kyx, x.kyy, x.cxx, x.cxy, x.cyx, x.cyy});
+  return x;
+}
+
+Amb amb_from_json(const json& a, const std::string& f) {
+  Amb x;
+  get(a, "name", x.name);
+  get(a, "actuator_position_m", x.actuator_position_m);
+  get(a, "sensor_position_m", x.sensor_position_m);
+  get_opt(a, "kx_n_m", x.kx_n_m);
+  get_opt(a, "ki_n_a", x.ki_n_a);
+  get(a, "touchdown_clearance_m", x.touchdown_clearance_m);
+  get(a, "max_current_a", x.max_current_a);
+  const auto& names = amb_equivalent_table_columns();
+  if (a.contains(names[0]) && a.at(names[0]).is_number()) x.equivalent_stiffness_n_m = a.at(names[0]).get<double>();
+  if (a.contains(names[1]) && a.at(names[1]).is_number()) x.equivalent_damping_ns_m = a.at(names[1]).get<double>();
+  x.equivalent_table = table_from_json(a, f, "equivalent_frequency", "equivalent_interpolation", names,
+                                       {x.equivalent_stiffness_n_m, x.equivalent_damping_ns_m});
+  if (a.contains("magnet")) {
+    const auto& m = a.at("magnet");
+    MagnetGeometry g;
+    g.turns = m.at("turns").get<int>();
+    g.pole_area_m2 = m.at("pole_area_m2").get<double>();
+    g.pole_half_angle_rad = m.at("pole_half_angle_deg").get<double>() * kDeg;
+    g.nominal_gap_m = m.at("nominal_gap_m").get<double>();
+    g.bias_current_a = m.at("bias_current_a").get<double>();
+    x.magnet = g;
+  }
+  return x;
+}
+
 }  // namespace
 
 RotorDescription rotor_from_json(const json& j, const std::string& prefix) {
@@ -90,38 +169,11 @@ RotorDescription rotor_from_json(const json& j, const std::string& prefix) {
     r.coupling = x;
   }
   if (j.contains("bearings"))
-    for (const auto& b : j.at("bearings")) {
-      LinearBearing x;
-      get(b, "name", x.name);
-      get(b, "position_m", x.position_m);
-      get(b, "kxx", x.kxx); get(b, "kxy", x.kxy); get(b, "kyx", x.kyx); get(b, "kyy", x.kyy);
-      get(b, "cxx", x.cxx); get(b, "cxy", x.cxy); get(b, "cyx", x.cyx); get(b, "cyy", x.cyy);
-      r.bearings.push_back(x);
-    }
+    for (size_t i = 0; i < j.at("bearings").size(); ++i)
+      r.bearings.push_back(bearing_from_json(j.at("bearings")[i], prefix + "/bearings/" + std::to_string(i)));
   if (j.contains("ambs"))
-    for (const auto& a : j.at("ambs")) {
-      Amb x;
-      get(a, "name", x.name);
-      get(a, "actuator_position_m", x.actuator_position_m);
-      get(a, "sensor_position_m", x.sensor_position_m);
-      get_opt(a, "kx_n_m", x.kx_n_m);
-      get_opt(a, "ki_n_a", x.ki_n_a);
-      get(a, "touchdown_clearance_m", x.touchdown_clearance_m);
-      get(a, "max_current_a", x.max_current_a);
-      get(a, "equivalent_stiffness_n_m", x.equivalent_stiffness_n_m);
-      get(a, "equivalent_damping_ns_m", x.equivalent_damping_ns_m);
-      if (a.contains("magnet")) {
-        const auto& m = a.at("magnet");
-        MagnetGeometry g;
-        g.turns = m.at("turns").get<int>();
-        g.pole_area_m2 = m.at("pole_area_m2").get<double>();
-        g.pole_half_angle_rad = m.at("pole_half_angle_deg").get<double>() * kDeg;
-        g.nominal_gap_m = m.at("nominal_gap_m").get<double>();
-        g.bias_current_a = m.at("bias_current_a").get<double>();
-        x.magnet = g;
-      }
-      r.ambs.push_back(x);
-    }
+    for (size_t i = 0; i < j.at("ambs").size(); ++i)
+      r.ambs.push_back(amb_from_json(j.at("ambs")[i], prefix + "/ambs/" + std::to_string(i)));
   if (j.contains("monitor_planes"))
     for (const auto& p : j.at("monitor_planes"))
       r.monitor_planes.push_back({p.at("name").get<std::string>(), p.at("position_m").get<double>()});
@@ -184,10 +236,12 @@ json to_json(const RotorDescription& r) {
                      {"k_torsional_nm_rad", r.coupling->k_torsional_nm_rad},
                      {"k_axial_n_m", r.coupling->k_axial_n_m}};
   j["bearings"] = json::array();
-  for (const auto& b : r.bearings)
-    j["bearings"].push_back({{"name", b.name}, {"position_m", b.position_m}, {"kxx", b.kxx}, {"kxy", b.kxy},
-                             {"kyx", b.kyx}, {"kyy", b.kyy}, {"cxx", b.cxx}, {"cxy", b.cxy}, {"cyx", b.cyx},
-                             {"cyy", b.cyy}});
+  for (const auto& b : r.bearings) {
+    json x = {{"name", b.name}, {"position_m", b.position_m}, {"kxx", b.kxx}, {"kxy", b.kxy}, {"kyx", b.kyx},
+              {"kyy", b.kyy}, {"cxx", b.cxx}, {"cxy", b.cxy}, {"cyx", b.cyx}, {"cyy", b.cyy}};
+    if (b.table) put_table(x, *b.table, "frequency", "interpolation", bearing_table_columns());
+    j["bearings"].push_back(x);
+  }
   j["ambs"] = json::array();
   for (const auto& a : r.ambs) {
     json x = {{"name", a.name}, {"actuator_position_m", a.actuator_position_m},
@@ -196,6 +250,8 @@ json to_json(const RotorDescription& r) {
               {"equivalent_damping_ns_m", a.equivalent_damping_ns_m}};
     put_opt(x, "kx_n_m", a.kx_n_m);
     put_opt(x, "ki_n_a", a.ki_n_a);
+    if (a.equivalent_table)
+      put_table(x, *a.equivalent_table, "equivalent_frequency", "equivalent_interpolation", amb_equivalent_table_columns());
     if (a.magnet)
       x["magnet"] = {{"turns", a.magnet->turns}, {"pole_area_m2", a.magnet->pole_area_m2},
                      {"pole_half_angle_deg", a.magnet->pole_half_angle_rad / kDeg},
@@ -298,11 +354,15 @@ StateSpace state_space_from_json(const json& j, const std::string& p) {
   return ss;
 }
 
-json modes_to_json(const FemModel& m, const std::vector<DampedMode>& modes, bool with_shapes) {
+json modes_to_json(const FemModel& m, const std::vector<DampedMode>& modes, bool with_shapes, bool with_fixed_point) {
   json a = json::array();
   for (const auto& d : modes) {
     json x = {{"damped_freq_hz", d.damped_freq_hz}, {"natural_freq_hz", d.natural_freq_hz}, {"zeta", d.zeta},
               {"whirl", to_string(d.whirl)}, {"eigenvalue", {d.eigenvalue.real(), d.eigenvalue.imag()}}};
+    if (with_fixed_point)
+      x.update({{"coefficient_frequency_hz", d.coefficient_frequency_rad_s / (2 * kPi)},
+                {"coefficient_iterations", d.coefficient_iterations},
+                {"coefficients_converged", d.coefficients_converged}});
     if (with_shapes) {
       json sx = json::array(), sy = json::array();
       for (int k = 0; k < m.n_nodes(); ++k) {
@@ -316,7 +376,7 @@ json modes_to_json(const FemModel& m, const std::vector<DampedMode>& modes, bool
   return a;
 }
 
-json to_json(const CampbellResult& c) {
+json to_json(const CampbellResult& c, bool with_fixed_point) {
   json j;
   j["speeds_rpm"] = c.speeds_rpm;
   j["branches"] = json::array();
@@ -324,7 +384,12 @@ json to_json(const CampbellResult& c) {
     json f = json::array(), z = json::array();
     for (double v : b.freq_hz) f.push_back(std::isfinite(v) ? json(v) : json());
     for (double v : b.zeta) z.push_back(std::isfinite(v) ? json(v) : json());
-    j["branches"].push_back({{"freq_hz", f}, {"zeta", z}, {"whirl", to_string(b.whirl)}});
+    json br = {{"freq_hz", f}, {"zeta", z}, {"whirl", to_string(b.whirl)}};
+    if (with_fixed_point) {
+      br["coefficient_iterations"] = b.coefficient_iterations;
+      br["coefficients_converged"] = json(std::vector<bool>(b.coefficients_converged.begin(), b.coefficients_converged.end()));
+    }
+    j["branches"].push_back(br);
   }
   j["critical_speeds"] = json::array();
   for (const auto& s : c.critical_speeds)

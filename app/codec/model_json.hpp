@@ -30,9 +30,13 @@ StateSpace state_space_from_json(const nlohmann::json& j, const std::string& pre
 nlohmann::json matrix_to_json(const Mat& m);
 Mat matrix_from_json(const nlohmann::json& j, const std::string& field);
 
+/// With `with_fixed_point`, each mode also gives coefficient_frequency_hz,
+/// coefficient_iterations and coefficients_converged (mode-frequency
+/// evaluation of tabulated supports); likewise each Campbell branch its
+/// coefficient_iterations and coefficients_converged per speed.
 nlohmann::json modes_to_json(const model::FemModel& m, const std::vector<model::DampedMode>& modes,
-                             bool with_shapes);
-nlohmann::json to_json(const model::CampbellResult& c);
+                             bool with_shapes, bool with_fixed_point = false);
+nlohmann::json to_json(const model::CampbellResult& c, bool with_fixed_point = false);
 /// Where a load was applied: {position_m, applied: "node", node, node_z_m} or
 /// {position_m, applied: "shape-functions", element, nodes: [l, r], nodes_z_m, xi, weights}.
 nlohmann::json to_json(const model::FemModel& m, const model::LoadPoint& p);

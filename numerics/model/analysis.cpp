@@ -87,17 +87,10 @@ double mac(const CVec& a, const CVec& b) {
 
 }  // namespace
 
-std::vector<DampedMode> damped_modes(const FemModel& m, Boundary b, double omega, int max_modes) {
-  // The complete modal basis: an exact change of coordinates, for conditioning.
-  const Mat T = pseudo_modal_basis(m, b, 2 * m.n_nodes());
-  return modes_of(m, T, T.transpose() * m.M * T, T.transpose() * (m.C(b) + omega * m.G) * T,
-                  T.transpose() * m.K(b) * T, max_modes);
-}
-
-Mat pseudo_modal_basis(const FemModel& m, Boundary b, int per_plane) {
+// Undamped planar modes of each plane of K, the lowest per_plane, in global DOFs.
+Mat basis_of_stiffness(const FemModel& m, const Mat& K, int per_plane) {
   const int np = 2 * m.n_nodes();
   per_plane = std::min(per_plane, np);
-  const Mat K = m.K(b);
   Mat T = Mat::Zero(m.n_dof(), 2 * per_plane);
   for (int plane = 0; plane < 2; ++plane) {
     const Mat Kp = K.block(plane * np, plane * np, np, np);
@@ -109,9 +102,99 @@ Mat pseudo_modal_basis(const FemModel& m, Boundary b, int per_plane) {
   return T;
 }
 
+namespace {
+
+// Modes at spin omega, tabulated supports read at wc, in the complete basis
+// (damped_modes) or projected on per_plane modes per plane (campbell).
+std::vector<DampedMode> complete_modes(const FemModel& m, Boundary b, double omega, double wc, int max_modes) {
+  const Mat K = m.K(b, wc);
+  const Mat T = basis_of_stiffness(m, K, 2 * m.n_nodes());
+  auto out = modes_of(m, T, T.transpose() * m.M * T, T.transpose() * (m.C(b, wc) + omega * m.G) * T,
+                      T.transpose() * K * T, max_modes);
+  for (auto& d : out) d.coefficient_frequency_rad_s = wc;
+  return out;
+}
+
+std::vector<DampedMode> projected_modes(const FemModel& m, Boundary b, int per_plane, double omega, double wc) {
+  const Mat K = m.K(b, wc);
+  const Mat T = basis_of_stiffness(m, K, per_plane);
+  const Mat Cr = T.transpose() * m.C(b, wc) * T, Gr = T.transpose() * m.G * T;
+  auto out = modes_of(m, T, T.transpose() * m.M * T, Cr + omega * Gr, T.transpose() * K * T, 0);
+  for (auto& d : out) d.coefficient_frequency_rad_s = wc;
+  return out;
+}
+
+using ModesAtCoefficients = std::function<std::vector<DampedMode>(double coefficient_frequency_rad_s)>;
+
+// The fixed point of one mode (see the header): tables read at the mode's own
+// damped frequency until it no longer moves.
+DampedMode mode_fixed_point(DampedMode d, const ModesAtCoefficients& modes_at, const CoefficientEvaluation& e) {
+  for (int k = 1; k <= e.max_iterations; ++k) {
+    const double wc = 2 * kPi * d.damped_freq_hz;
+    auto all = modes_at(wc);
+    if (all.empty()) break;
+    size_t best = 0;
+    for (size_t j = 1; j < all.size(); ++j)
+      if (mac(d.shape, all[j].shape) > mac(d.shape, all[best].shape)) best = j;
+    DampedMode next = std::move(all[best]);
+    next.coefficient_iterations = k;
+    next.coefficients_converged = std::abs(2 * kPi * next.damped_freq_hz - wc) <= e.tolerance * std::max(wc, 1.0);
+    d = std::move(next);
+    if (d.coefficients_converged) return d;
+  }
+  d.coefficients_converged = false;
+  return d;
+}
+
+// The fixed point of each of the first `count` modes (all when 0), in order of damped frequency.
+std::vector<DampedMode> fixed_points(std::vector<DampedMode> start, size_t count, const ModesAtCoefficients& modes_at,
+                                     const CoefficientEvaluation& e) {
+  if (count > 0 && start.size() > count) start.resize(count);
+  std::vector<DampedMode> out;
+  for (auto& d : start) out.push_back(mode_fixed_point(std::move(d), modes_at, e));
+  std::sort(out.begin(), out.end(), [](const DampedMode& a, const DampedMode& c) {
+    return a.damped_freq_hz != c.damped_freq_hz ? a.damped_freq_hz < c.damped_freq_hz
+                                                : a.natural_freq_hz < c.natural_freq_hz;
+  });
+  return out;
+}
+
+}  // namespace
+
+void validate(const CoefficientEvaluation& e) {
+  if (!(e.tolerance > 0 && e.tolerance <= 1e-2)) throw ConfigError("/coefficients/tolerance", "must be in (0, 0.01]");
+  if (e.max_iterations < 1 || e.max_iterations > 1000)
+    throw ConfigError("/coefficients/max_iterations", "must be in 1..1000");
+}
+
+std::vector<DampedMode> damped_modes(const FemModel& m, Boundary b, double omega, int max_modes,
+                                     const CoefficientEvaluation& e) {
+  validate(e);
+  // The complete modal basis: an exact change of coordinates, for conditioning.
+  auto start = complete_modes(m, b, omega, omega, max_modes);
+  if (!m.frequency_dependent() || e.at == CoefficientEvaluation::At::kRotorSpeed) return start;
+  return fixed_points(std::move(start), 0, [&](double wc) { return complete_modes(m, b, omega, wc, 0); }, e);
+}
+
+Mat pseudo_modal_basis(const FemModel& m, Boundary b, int per_plane) { return basis_of_stiffness(m, m.K(b), per_plane); }
+
 CampbellResult campbell(const FemModel& m, Boundary b, const std::vector<double>& speeds_rpm,
-                        int n_branches, int basis_modes) {
-  const Mat T = pseudo_modal_basis(m, b, basis_modes > 0 ? basis_modes : 2 * m.n_nodes());
+                        int n_branches, int basis_modes, const CoefficientEvaluation& e) {
+  validate(e);
+  const int per_plane = basis_modes > 0 ? basis_modes : 2 * m.n_nodes();
+  if (m.frequency_dependent()) {
+    // Assembled at each speed: the tables read there (or per mode), the basis from that stiffness.
+    const size_t keep = static_cast<size_t>(std::max(n_branches, 0)) + 4;  // what track_campbell tracks
+    return track_campbell(speeds_rpm, n_branches, [&](double w) {
+      auto start = projected_modes(m, b, per_plane, w, w);
+      if (e.at == CoefficientEvaluation::At::kRotorSpeed) return start;
+      std::vector<DampedMode> resonant;
+      for (auto& d : start)
+        if (is_resonant(d)) resonant.push_back(std::move(d));
+      return fixed_points(std::move(resonant), keep, [&](double wc) { return projected_modes(m, b, per_plane, w, wc); }, e);
+    });
+  }
+  const Mat T = pseudo_modal_basis(m, b, per_plane);
   const Mat Mr = T.transpose() * m.M * T, Kr = T.transpose() * m.K(b) * T,
             Cr = T.transpose() * m.C(b) * T, Gr = T.transpose() * m.G * T;
   return track_campbell(speeds_rpm, n_branches,
@@ -133,8 +216,9 @@ DampedMode make_mode(const FemModel& m, cdouble l, CVec s) {
   return d;
 }
 
-CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branches,
-                              const std::function<std::vector<DampedMode>(double)>& modes_at) {
+namespace {
+
+void check_campbell_request(const std::vector<double>& speeds_rpm, int n_branches) {
   if (speeds_rpm.empty()) throw ConfigError("/speeds_rpm", "must not be empty");
   for (size_t i = 0; i < speeds_rpm.size(); ++i) {
     if (!(speeds_rpm[i] >= 0) || !std::isfinite(speeds_rpm[i]))
@@ -143,7 +227,64 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
       throw ConfigError("/speeds_rpm/" + std::to_string(i), "speeds must be strictly ascending");
   }
   if (n_branches < 1) throw ConfigError("/n_branches", "must be >= 1");
+}
 
+// Greedy MAC assignment of the resonant modes at a speed to the branches.
+std::vector<int> assign_by_mac(const std::vector<CVec>& prev, const std::vector<DampedMode>& osc) {
+  const size_t nb = prev.size();
+  std::vector<int> assign(nb, -1);
+  std::vector<std::tuple<double, size_t, size_t>> pairs;
+  for (size_t k = 0; k < nb; ++k)
+    if (prev[k].size() > 0)
+      for (size_t j = 0; j < osc.size(); ++j) pairs.emplace_back(mac(prev[k], osc[j].shape), k, j);
+  std::sort(pairs.begin(), pairs.end(), [](auto& a, auto& c) { return std::get<0>(a) > std::get<0>(c); });
+  std::vector<bool> used(osc.size(), false);
+  for (auto& [v, k, j] : pairs) {
+    if (assign[k] >= 0 || used[j]) continue;
+    assign[k] = static_cast<int>(j);
+    used[j] = true;
+  }
+  return assign;
+}
+
+// Each branch's dominant whirl, and its crossings of the 1x line.
+void finish_branches(CampbellResult& res, const std::vector<std::vector<CVec>>& shapes,
+                     const std::vector<std::vector<Whirl>>& whirls) {
+  const auto& speeds_rpm = res.speeds_rpm;
+  for (size_t k = 0; k < res.branches.size(); ++k) {
+    int f = 0, bw = 0;
+    for (Whirl x : whirls[k]) {
+      f += x == Whirl::kForward;
+      bw += x == Whirl::kBackward;
+    }
+    const int n = static_cast<int>(whirls[k].size());
+    auto& br = res.branches[k];
+    br.whirl = n == 0 ? Whirl::kMixed : (2 * f > n ? Whirl::kForward : (2 * bw > n ? Whirl::kBackward : Whirl::kMixed));
+    for (size_t s = 1; s < speeds_rpm.size(); ++s) {
+      const double g0 = br.freq_hz[s - 1] - speeds_rpm[s - 1] / 60.0;
+      const double g1 = br.freq_hz[s] - speeds_rpm[s] / 60.0;
+      if (!std::isfinite(g0) || !std::isfinite(g1)) continue;
+      if ((g0 > 0) != (g1 > 0) || g1 == 0.0) {
+        const double t = g0 / (g0 - g1);
+        CriticalSpeed c;
+        c.branch = static_cast<int>(k);
+        c.speed_rpm = speeds_rpm[s - 1] + t * (speeds_rpm[s] - speeds_rpm[s - 1]);
+        c.freq_hz = c.speed_rpm / 60.0;
+        c.whirl = br.whirl;
+        c.shape = shapes[k][t < 0.5 ? s - 1 : s];
+        res.critical_speeds.push_back(c);
+      }
+    }
+  }
+  std::sort(res.critical_speeds.begin(), res.critical_speeds.end(),
+            [](const CriticalSpeed& a, const CriticalSpeed& c) { return a.speed_rpm < c.speed_rpm; });
+}
+
+}  // namespace
+
+CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branches,
+                              const std::function<std::vector<DampedMode>(double)>& modes_at) {
+  check_campbell_request(speeds_rpm, n_branches);
   CampbellResult res;
   res.speeds_rpm = speeds_rpm;
   const size_t nb = static_cast<size_t>(n_branches), ns = speeds_rpm.size();
@@ -177,62 +318,29 @@ CampbellResult track_campbell(const std::vector<double>& speeds_rpm, int n_branc
                                              std::to_string(speeds_rpm[0]) + " rpm");
       for (size_t k = 0; k < nb; ++k) assign[k] = static_cast<int>(k);
     } else {
-      // Greedy MAC assignment.
-      std::vector<std::tuple<double, size_t, size_t>> pairs;
-      for (size_t k = 0; k < nb; ++k)
-        if (prev[k].size() > 0)
-          for (size_t j = 0; j < osc.size(); ++j) pairs.emplace_back(mac(prev[k], osc[j].shape), k, j);
-      std::sort(pairs.begin(), pairs.end(), [](auto& a, auto& c) { return std::get<0>(a) > std::get<0>(c); });
-      std::vector<bool> used(osc.size(), false);
-      for (auto& [v, k, j] : pairs) {
-        if (assign[k] >= 0 || used[j]) continue;
-        assign[k] = static_cast<int>(j);
-        used[j] = true;
-      }
+      assign = assign_by_mac(prev, osc);
     }
     for (size_t k = 0; k < nb; ++k) {
       auto& br = res.branches[k];
       if (assign[k] < 0) {
         br.freq_hz.push_back(nan);
         br.zeta.push_back(nan);
+        br.coefficient_iterations.push_back(0);
+        br.coefficients_converged.push_back(true);
         continue;
       }
       const auto& d = osc[static_cast<size_t>(assign[k])];
       br.freq_hz.push_back(d.damped_freq_hz);
       br.zeta.push_back(d.zeta);
+      br.coefficient_iterations.push_back(d.coefficient_iterations);
+      br.coefficients_converged.push_back(d.coefficients_converged);
       prev[k] = d.shape;
       shapes[k][s] = d.shape;
       if (w > 0) whirls[k].push_back(d.whirl);
     }
   }
   // Branches ordered by frequency at the first speed (already, by construction).
-  for (size_t k = 0; k < nb; ++k) {
-    int f = 0, bw = 0;
-    for (Whirl x : whirls[k]) {
-      f += x == Whirl::kForward;
-      bw += x == Whirl::kBackward;
-    }
-    const int n = static_cast<int>(whirls[k].size());
-    auto& br = res.branches[k];
-    br.whirl = n == 0 ? Whirl::kMixed : (2 * f > n ? Whirl::kForward : (2 * bw > n ? Whirl::kBackward : Whirl::kMixed));
-    for (size_t s = 1; s < ns; ++s) {
-      const double g0 = br.freq_hz[s - 1] - speeds_rpm[s - 1] / 60.0;
-      const double g1 = br.freq_hz[s] - speeds_rpm[s] / 60.0;
-      if (!std::isfinite(g0) || !std::isfinite(g1)) continue;
-      if ((g0 > 0) != (g1 > 0) || g1 == 0.0) {
-        const double t = g0 / (g0 - g1);
-        CriticalSpeed c;
-        c.branch = static_cast<int>(k);
-        c.speed_rpm = speeds_rpm[s - 1] + t * (speeds_rpm[s] - speeds_rpm[s - 1]);
-        c.freq_hz = c.speed_rpm / 60.0;
-        c.whirl = br.whirl;
-        c.shape = shapes[k][t < 0.5 ? s - 1 : s];
-        res.critical_speeds.push_back(c);
-      }
-    }
-  }
-  std::sort(res.critical_speeds.begin(), res.critical_speeds.end(),
-            [](const CriticalSpeed& a, const CriticalSpeed& c) { return a.speed_rpm < c.speed_rpm; });
+  finish_branches(res, shapes, whirls);
   return res;
 }
 
@@ -280,10 +388,10 @@ UnbalanceResponse unbalance_response(const FemModel& m, Boundary b, const std::v
   UnbalanceResponse r;
   r.speeds_rpm = speeds_rpm;
   r.nodes = nodes;
-  const Mat K = m.K(b), C = m.C(b);
   const cdouble I(0.0, 1.0);
   for (double rpm : speeds_rpm) {
     const double w = rpm_to_rad_s(rpm);
+    const Mat K = m.K(b, w), C = m.C(b, w);  // tabulated supports at the response frequency
     const CMat Z = (K - w * w * m.M).cast<cdouble>() + I * w * (C + w * m.G).cast<cdouble>();
     const CVec Q = Z.partialPivLu().solve(unbalance_force(m, unb, w));
     std::vector<OrbitResponse> row;

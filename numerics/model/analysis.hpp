@@ -58,13 +58,32 @@ struct DampedMode {
   double zeta = 0;            ///< -Re lambda / |lambda|  (negative: unstable)
   Whirl whirl = Whirl::kNone;
   CVec shape;                 ///< displacement part, n_dof, max entry 1
+  /// Mode-frequency evaluation of tabulated supports (CoefficientEvaluation):
+  /// the frequency the tables were read at for this mode [rad/s], the fixed
+  /// point's iterations (0: not iterated) and whether it converged.
+  double coefficient_frequency_rad_s = 0;
+  int coefficient_iterations = 0;
+  bool coefficients_converged = true;
 };
+
+/// At which frequency tabulated support coefficients are read (see the header).
+struct CoefficientEvaluation {
+  enum class At { kRotorSpeed, kModeFrequency } at = At::kRotorSpeed;
+  double tolerance = 1e-10;  ///< relative, on the mode's damped frequency (floor 1 rad/s)
+  int max_iterations = 50;
+};
+
+/// ConfigError("/coefficients/...") for a tolerance outside (0, 1e-2] or an
+/// iteration limit outside 1..1000.
+void validate(const CoefficientEvaluation& e);
 
 /// Modes at spin speed Omega [rad/s], with Im(lambda) >= 0 (one of each pair),
 /// sorted by damped frequency, then natural frequency. At most `max_modes`
 /// (all when <= 0).
+/// Tabulated supports are read at Omega, or per mode as `evaluation` says
+/// (the fixed point then runs on the lowest max_modes, or all, oscillatory modes).
 std::vector<DampedMode> damped_modes(const FemModel& model, Boundary b, double omega_rad_s,
-                                     int max_modes = 0);
+                                     int max_modes = 0, const CoefficientEvaluation& evaluation = {});
 
 /// Damping ratio at and above which a mode has no resonance peak (see the
 /// header): 1/sqrt(2). Such modes are not tracked in Campbell diagrams.
@@ -78,6 +97,10 @@ struct CampbellBranch {
   std::vector<double> freq_hz;  ///< damped frequency at each speed
   std::vector<double> zeta;
   Whirl whirl = Whirl::kNone;    ///< dominant classification over speeds > 0
+  /// Per speed, the mode's coefficient fixed point (DampedMode): iterations
+  /// (0 when not iterated or no mode) and whether it converged.
+  std::vector<int> coefficient_iterations;
+  std::vector<bool> coefficients_converged;
 };
 
 struct CriticalSpeed {
@@ -102,8 +125,10 @@ struct CampbellResult {
 /// n_branches modes are resonant at the first speed (a branch is born there;
 /// overdamped and real modes are never branches).
 /// basis_modes <= 0 means the complete basis (all modes: the full model).
+/// Tabulated supports are read as `evaluation` says (the header); the basis is
+/// then taken at each speed from the stiffness there.
 CampbellResult campbell(const FemModel& model, Boundary b, const std::vector<double>& speeds_rpm,
-                        int n_branches, int basis_modes = 24);
+                        int n_branches, int basis_modes = 24, const CoefficientEvaluation& evaluation = {});
 
 /// The mode tracking of campbell() for any speed-dependent system whose
 /// modes can be given as displacement shapes in the model's DOFs (e.g. the
@@ -124,6 +149,8 @@ DampedMode make_mode(const FemModel& model, cdouble eigenvalue, CVec displacemen
 /// `modes_per_plane` undamped planar modes of the x and of the y plane, laid
 /// out in the global DOF order (n_dof x 2 modes_per_plane).
 Mat pseudo_modal_basis(const FemModel& model, Boundary b, int modes_per_plane);
+/// The same basis from a given stiffness (e.g. K(b, w), the rotor assembled at w).
+Mat basis_of_stiffness(const FemModel& model, const Mat& K, int modes_per_plane);
 
 /// Unbalance m*e [kg m] at a node, angular position phase_rad at t = 0. With
 /// position_m it acts at that axial position instead (node is then -1, see
@@ -166,7 +193,8 @@ OrbitResponse orbit(cdouble x, cdouble y);
 CVec unbalance_force(const FemModel& model, const std::vector<Unbalance>& unbalance, double omega_rad_s);
 
 /// Steady-state synchronous response: (K - W^2 M + i W (C + W G)) Q = F with
-/// F_x = m e W^2 e^{i phase}, F_y = -i F_x (a force turning with the rotor).
+/// F_x = m e W^2 e^{i phase}, F_y = -i F_x (a force turning with the rotor);
+/// tabulated supports read at W (the response frequency).
 UnbalanceResponse unbalance_response(const FemModel& model, Boundary b,
                                      const std::vector<double>& speeds_rpm,
                                      const std::vector<Unbalance>& unbalance,

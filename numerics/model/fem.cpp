@@ -100,6 +100,48 @@ Mat FemModel::C(Boundary b) const {
   return C_struct;
 }
 
+std::array<double, 8> TabulatedSupport::coefficients(double w) const {
+  if (!amb_equivalent) {
+    std::array<double, 8> c{};
+    for (size_t k = 0; k < 8; ++k) c[k] = table.at(k, w);
+    return c;
+  }
+  const double k = table.at(0, w), d = table.at(1, w);
+  return {k, 0.0, 0.0, k, d, 0.0, 0.0, d};
+}
+
+namespace {
+
+// Adds s x the 2x2 stiffness (first) or damping (second) block of a support
+// at node n to a global matrix.
+void add_support_block(Mat& A, const FemModel& m, int n, const double* k, double s) {
+  const int x = m.dof_x(n), y = m.dof_y(n);
+  A(x, x) += s * k[0];
+  A(x, y) += s * k[1];
+  A(y, x) += s * k[2];
+  A(y, y) += s * k[3];
+}
+
+// Adds the change of each tabulated support from 0 to w: the stiffness
+// (offset 0) or damping (offset 4) part.
+Mat with_tabulated(const FemModel& m, Mat A, Boundary b, double w, size_t offset) {
+  if (b == Boundary::kFreeFree) return A;
+  for (const auto& t : m.tabulated_supports) {
+    if (t.amb_equivalent && b != Boundary::kSupported) continue;
+    const auto c0 = t.coefficients(0.0), cw = t.coefficients(w);
+    std::array<double, 4> d{};
+    for (size_t k = 0; k < 4; ++k) d[k] = cw[offset + k] - c0[offset + k];
+    add_support_block(A, m, t.node, d.data(), 1.0);
+  }
+  return A;
+}
+
+}  // namespace
+
+Mat FemModel::K(Boundary b, double w) const { return frequency_dependent() ? with_tabulated(*this, K(b), b, w, 0) : K(b); }
+
+Mat FemModel::C(Boundary b, double w) const { return frequency_dependent() ? with_tabulated(*this, C(b), b, w, 4) : C(b); }
+
 Mat FemModel::amb_current_input() const {
   const int na = static_cast<int>(amb_actuator_nodes.size());
   Mat B = Mat::Zero(n_dof(), 2 * na);
@@ -336,20 +378,19 @@ void add_coupling(const RotorDescription& r, FemModel& m) {
   }
 }
 
+// Bearings: constant ones as given, tabulated ones at 0 rad/s (see FemModel).
 void add_bearings(const RotorDescription& r, FemModel& m) {
   for (size_t i = 0; i < r.bearings.size(); ++i) {
     const auto& b = r.bearings[i];
     const int k = m.node_at(b.position_m, "/bearings/" + std::to_string(i) + "/position_m");
     m.bearing_nodes.push_back(k);
-    const int x = m.dof_x(k), y = m.dof_y(k);
-    m.K_support(x, x) += b.kxx;
-    m.K_support(x, y) += b.kxy;
-    m.K_support(y, x) += b.kyx;
-    m.K_support(y, y) += b.kyy;
-    m.C_support(x, x) += b.cxx;
-    m.C_support(x, y) += b.cxy;
-    m.C_support(y, x) += b.cyx;
-    m.C_support(y, y) += b.cyy;
+    std::array<double, 8> c = {b.kxx, b.kxy, b.kyx, b.kyy, b.cxx, b.cxy, b.cyx, b.cyy};
+    if (b.table) {
+      m.tabulated_supports.push_back({k, false, *b.table});
+      c = m.tabulated_supports.back().coefficients(0.0);
+    }
+    add_support_block(m.K_support, m, k, c.data(), 1.0);
+    add_support_block(m.C_support, m, k, c.data() + 4, 1.0);
   }
 }
 
@@ -372,9 +413,15 @@ void add_ambs(const RotorDescription& r, FemModel& m) {
     m.amb_ki_n_a.push_back(lin.ki_n_a);
     m.K_amb(m.dof_x(ka), m.dof_x(ka)) -= lin.kx_n_m;
     m.K_amb(m.dof_y(ka), m.dof_y(ka)) -= lin.kx_n_m;
+    double k_eq = a.equivalent_stiffness_n_m, c_eq = a.equivalent_damping_ns_m;
+    if (a.equivalent_table) {
+      m.tabulated_supports.push_back({ka, true, *a.equivalent_table});
+      k_eq = a.equivalent_table->at(0, 0.0);
+      c_eq = a.equivalent_table->at(1, 0.0);
+    }
     for (int d : {m.dof_x(ka), m.dof_y(ka)}) {
-      m.K_amb_equivalent(d, d) += a.equivalent_stiffness_n_m;
-      m.C_amb_equivalent(d, d) += a.equivalent_damping_ns_m;
+      m.K_amb_equivalent(d, d) += k_eq;
+      m.C_amb_equivalent(d, d) += c_eq;
     }
   }
 }
@@ -433,9 +480,11 @@ FemModel assemble(const RotorDescription& r, const std::vector<double>& extra_no
   return m;
 }
 
-PlanarModes planar_modes(const FemModel& m, Boundary b) {
+PlanarModes planar_modes(const FemModel& m, Boundary b) { return planar_modes(m, b, 0.0); }
+
+PlanarModes planar_modes(const FemModel& m, Boundary b, double frequency_rad_s) {
   const int np = 2 * m.n_nodes();
-  const Mat Kp = m.K(b).topLeftCorner(np, np);
+  const Mat Kp = m.K(b, frequency_rad_s).topLeftCorner(np, np);
   const Mat Mp = m.M.topLeftCorner(np, np);
   // K may be unsymmetric only through cross-coupled bearings, which live in
   // the off-diagonal plane blocks; the x-plane block is symmetric.

@@ -29,6 +29,7 @@
 // elements, so refining is just raising ShaftSection::elements.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -98,7 +99,27 @@ struct LoadPoint {
   Eigen::Vector4d weights = Eigen::Vector4d::Zero();  ///< N(xi) on [w1, t1, w2, t2]
 };
 
+/// A support whose coefficients depend on frequency (a bearing with a table,
+/// or an AMB's equivalent bearing with one): its node and its table, whose
+/// columns are the 8 bearing coefficients or the AMB's 2 (stiffness, damping,
+/// the same in x and y, no cross terms).
+struct TabulatedSupport {
+  int node = 0;
+  bool amb_equivalent = false;  ///< part of Boundary::kSupported only
+  CoefficientTable table;
+
+  /// [kxx, kxy, kyx, kyy, cxx, cxy, cyx, cyy] at frequency w [rad/s].
+  [[nodiscard]] std::array<double, 8> coefficients(double frequency_rad_s) const;
+};
+
 /// The assembled model. Matrices are n_dof x n_dof, DOF order as above.
+///
+/// Frequency-dependent supports: K_support and K_amb_equivalent (and the C
+/// matrices) hold every tabulated support evaluated at 0 rad/s, so K(b) and
+/// C(b) are the static (zero-frequency) matrices, which is what statics and
+/// the simulated rig's truth (rt/plant) use. K(b, w) and C(b, w) add each
+/// table's change from 0 to w at its node; without tables they are K(b) and
+/// C(b) exactly.
 struct FemModel {
   std::vector<double> node_z_m;
   std::vector<Element> elements;
@@ -114,6 +135,10 @@ struct FemModel {
   int coupling_node = -1;
   std::vector<double> amb_kx_n_m, amb_ki_n_a;
   double total_mass_kg = 0.0;
+  std::vector<TabulatedSupport> tabulated_supports;
+
+  /// True when some support coefficient depends on frequency.
+  [[nodiscard]] bool frequency_dependent() const { return !tabulated_supports.empty(); }
 
   [[nodiscard]] int n_nodes() const { return static_cast<int>(node_z_m.size()); }
   [[nodiscard]] int n_dof() const { return 4 * n_nodes(); }
@@ -147,6 +172,9 @@ struct FemModel {
 
   [[nodiscard]] Mat K(Boundary b) const;
   [[nodiscard]] Mat C(Boundary b) const;
+  /// K and C with the tabulated supports evaluated at frequency w [rad/s].
+  [[nodiscard]] Mat K(Boundary b, double frequency_rad_s) const;
+  [[nodiscard]] Mat C(Boundary b, double frequency_rad_s) const;
   /// Force input matrix of the AMB currents, n_dof x (2 n_amb), columns
   /// [i_1x, ..., i_nx, i_1y, ..., i_ny], entries ki.
   [[nodiscard]] Mat amb_current_input() const;
@@ -182,5 +210,8 @@ struct PlanarModes {
   Mat shapes;       ///< mass-normalised, columns, x-plane DOFs (2 n_nodes)
 };
 PlanarModes planar_modes(const FemModel& model, Boundary b);
+/// The same with the tabulated supports evaluated at frequency w [rad/s]
+/// (the undamped modes of the rotor "assembled at" w).
+PlanarModes planar_modes(const FemModel& model, Boundary b, double frequency_rad_s);
 
 }  // namespace amb::model

@@ -88,8 +88,8 @@ StateSpace full_state_space(const FemModel& m, Boundary b, double omega, const s
   StateSpace ss;
   ss.A = Mat::Zero(2 * nd, 2 * nd);
   ss.A.topRightCorner(nd, nd).setIdentity();
-  ss.A.bottomLeftCorner(nd, nd) = -llt.solve(m.K(b));
-  ss.A.bottomRightCorner(nd, nd) = -llt.solve(m.C(b) + omega * m.G);
+  ss.A.bottomLeftCorner(nd, nd) = -llt.solve(m.K(b, omega));  // tabulated supports at the spin speed
+  ss.A.bottomRightCorner(nd, nd) = -llt.solve(m.C(b, omega) + omega * m.G);
   ss.B = Mat::Zero(2 * nd, F.cols());
   ss.B.bottomRows(nd) = llt.solve(F);
   ss.C = Mat::Zero(Cq.rows(), 2 * nd);

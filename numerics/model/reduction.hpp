@@ -50,7 +50,8 @@ PlaneModel plane_modal_model(const FemModel& model, const PlaneModelOptions& opt
 
 /// Full-order first-order model at spin speed omega [rad/s]: inputs = AMB
 /// currents [x..., y...] then x and y forces at each force node; outputs =
-/// x and y at the sensors then at the monitored planes.
+/// x and y at the sensors then at the monitored planes. Tabulated supports
+/// are read at omega (the rotor speed).
 StateSpace full_state_space(const FemModel& model, Boundary b, double omega_rad_s,
                             const std::vector<int>& force_nodes = {});
 

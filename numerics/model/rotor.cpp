@@ -19,6 +19,16 @@ const Material& RotorDescription::material(const std::string& material_name) con
   throw ConfigError("", "unknown material '" + material_name + "'");
 }
 
+const std::vector<std::string>& bearing_table_columns() {
+  static const std::vector<std::string> c = {"kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy"};
+  return c;
+}
+
+const std::vector<std::string>& amb_equivalent_table_columns() {
+  static const std::vector<std::string> c = {"equivalent_stiffness_n_m", "equivalent_damping_ns_m"};
+  return c;
+}
+
 namespace {
 
 std::string idx(const char* list, size_t i) { return std::string("/") + list + "/" + std::to_string(i); }
@@ -123,8 +133,10 @@ void validate(const RotorDescription& r) {
     non_negative(r.coupling->k_torsional_nm_rad, "/coupling/k_torsional_nm_rad");
     non_negative(r.coupling->k_axial_n_m, "/coupling/k_axial_n_m");
   }
-  for (size_t i = 0; i < r.bearings.size(); ++i)
+  for (size_t i = 0; i < r.bearings.size(); ++i) {
     on_shaft(r.bearings[i].position_m, L, idx("bearings", i) + "/position_m");
+    if (r.bearings[i].table) validate(*r.bearings[i].table, idx("bearings", i), "frequency", bearing_table_columns());
+  }
   for (size_t i = 0; i < r.ambs.size(); ++i) {
     const auto& a = r.ambs[i];
     const auto f = idx("ambs", i);
@@ -141,6 +153,7 @@ void validate(const RotorDescription& r) {
     // interest): a physical linearisation, only required finite.
     finite(a.equivalent_stiffness_n_m, f + "/equivalent_stiffness_n_m");
     finite(a.equivalent_damping_ns_m, f + "/equivalent_damping_ns_m");
+    if (a.equivalent_table) validate(*a.equivalent_table, f, "equivalent_frequency", amb_equivalent_table_columns());
   }
   for (size_t i = 0; i < r.monitor_planes.size(); ++i)
     on_shaft(r.monitor_planes[i].position_m, L, idx("monitor_planes", i) + "/position_m");

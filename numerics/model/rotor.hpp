@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include "numerics/model/coefficient_table.hpp"
+
 namespace amb::model {
 
 struct Material {
@@ -87,12 +89,21 @@ struct Coupling {
 
 /// A linear bearing (or a controlled AMB's equivalent): force on the shaft
 ///   [fx; fy] = -K [x; y] - C [x'; y'],  K = [kxx kxy; kyx kyy], C likewise.
+/// The coefficients are constants, or, with `table`, functions of frequency
+/// (numerics/model/coefficient_table.hpp): its 8 columns are kxx, kxy, kyx,
+/// kyy, cxx, cxy, cyx, cyy (kBearingColumns), and the constants are unused.
 struct LinearBearing {
   std::string name;
   double position_m = 0.0;
   double kxx = 0, kxy = 0, kyx = 0, kyy = 0;  ///< N/m
   double cxx = 0, cxy = 0, cyx = 0, cyy = 0;  ///< N s/m
+  std::optional<CoefficientTable> table;
 };
+
+/// Column names of a bearing's coefficient table, in column order.
+const std::vector<std::string>& bearing_table_columns();
+/// Column names of an AMB's equivalent-bearing table: stiffness, damping.
+const std::vector<std::string>& amb_equivalent_table_columns();
 
 /// Magnet geometry of one radial AMB in differential driving (two opposed
 /// horseshoe magnets per axis), from which ki and kx follow (numerics/model/amb.hpp).
@@ -126,6 +137,11 @@ struct Amb {
   /// checked.
   double equivalent_stiffness_n_m = 0.0;
   double equivalent_damping_ns_m = 0.0;
+  /// The equivalent stiffness and damping against frequency (columns
+  /// amb_equivalent_table_columns()): a controller's dynamic stiffness
+  /// Re H(iw) ki - kx and damping Im H(iw) ki / w vary with w. When set the
+  /// two constants above are unused.
+  std::optional<CoefficientTable> equivalent_table;
 };
 
 /// A plane where the response is monitored (the paper's "mass 1, 2, 3": the
@@ -170,7 +186,10 @@ struct RotorDescription {
 /// Throws amb::ConfigError naming the first offending field as a JSON pointer
 /// ("/sections/2/outer_diameter_m"): non-positive lengths and diameters, inner
 /// >= outer diameter, a feature outside the shaft, an unknown material, a disk
-/// with neither mass nor geometry, an AMB with neither kx/ki nor a magnet.
+/// with neither mass nor geometry, an AMB with neither kx/ki nor a magnet,
+/// a bad coefficient table (validate(CoefficientTable), e.g.
+/// "/bearings/0/frequency_rpm/2" not ascending, "/bearings/0/kxx" of the
+/// wrong length, "/ambs/1/equivalent_frequency_rad_s" with one point).
 void validate(const RotorDescription& rotor);
 
 }  // namespace amb::model

@@ -1,6 +1,7 @@
 #include "numerics/design/rotor/rotor_plant.hpp"
 
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "rt/core/error.hpp"
@@ -183,12 +184,15 @@ struct ProjectedRotor {
   Mat T, Mr, Kr, Cr, Gr, Bq, Cq;
   Eigen::LLT<Mat> llt;
 
-  ProjectedRotor(const model::FemModel& m, int basis_modes) {
+  // Tabulated supports (bearings) read at coefficient_frequency_rad_s; the
+  // basis is then taken from that stiffness.
+  ProjectedRotor(const model::FemModel& m, int basis_modes, double coefficient_frequency_rad_s = 0.0) {
     const auto b = model::Boundary::kAmbLevitated;
-    T = model::pseudo_modal_basis(m, b, basis_modes);
+    const Mat K = m.K(b, coefficient_frequency_rad_s);
+    T = m.frequency_dependent() ? model::basis_of_stiffness(m, K, basis_modes) : model::pseudo_modal_basis(m, b, basis_modes);
     Mr = T.transpose() * m.M * T;
-    Kr = T.transpose() * m.K(b) * T;
-    Cr = T.transpose() * m.C(b) * T;
+    Kr = T.transpose() * K * T;
+    Cr = T.transpose() * m.C(b, coefficient_frequency_rad_s) * T;
     Gr = T.transpose() * m.G * T;
     llt.compute(Mr);
     Bq = T.transpose() * m.amb_current_input();
@@ -217,12 +221,14 @@ std::vector<DiscreteStateSpace> plants_at_speeds(const model::FemModel& m, const
                                                  const std::vector<double>& omegas_rad_s, int basis_modes) {
   validate(l);
   const Eigen::Index na = static_cast<Eigen::Index>(m.amb_actuator_nodes.size());
-  const ProjectedRotor rotor(m, basis_modes);
+  const ProjectedRotor shared(m, basis_modes);
   std::vector<DiscreteStateSpace> out;
   for (double w : omegas_rad_s) {
     if (!std::isfinite(w) || w < 0) throw ConfigError("/speed", "must be finite and >= 0");
+    // Tabulated bearings: the rotor assembled at this speed (its own basis).
+    const StateSpace rotor = m.frequency_dependent() ? ProjectedRotor(m, basis_modes, w).at(w) : shared.at(w);
     DiscreteStateSpace p =
-        c2d_zoh_delay(chain(rotor.at(w), l, 2 * na, false), l.ts_s, l.computation_delay_samples * l.ts_s);
+        c2d_zoh_delay(chain(rotor, l, 2 * na, false), l.ts_s, l.computation_delay_samples * l.ts_s);
     for (const char* plane : {"x", "y"}) {
       for (Eigen::Index i = 0; i < na; ++i) {
         p.input_names.push_back("i_cmd_amb" + std::to_string(i + 1) + plane);
@@ -254,14 +260,18 @@ model::CampbellResult closed_loop_campbell(const model::FemModel& m, const Digit
   // State offset of the rotor inside chain(): delays then amplifiers.
   const Eigen::Index n_front = (elements.delay ? 2 * na * l.pade_order : 0) + (elements.amplifier_lag ? 2 * na : 0);
   return model::track_campbell(speeds_rpm, n_branches, [&](double w) {
-    const StateSpace loop = feedback(chain(rotor.at(w), l, 2 * na, elements.delay, elements), C, -1);
+    // Tabulated bearings read at the rotor speed: the rotor assembled there.
+    std::optional<ProjectedRotor> assembled_here;
+    if (m.frequency_dependent()) assembled_here.emplace(m, basis_modes > 0 ? basis_modes : 2 * m.n_nodes(), w);
+    const ProjectedRotor& here = assembled_here ? *assembled_here : rotor;
+    const StateSpace loop = feedback(chain(here.at(w), l, 2 * na, elements.delay, elements), C, -1);
     Eigen::EigenSolver<Mat> es(loop.A, true);
     if (es.info() != Eigen::Success) throw NumericError("closed_loop_campbell: eigensolver failed");
     std::vector<model::DampedMode> modes;
     for (Eigen::Index j = 0; j < loop.A.rows(); ++j) {
       const cdouble lam = es.eigenvalues()(j);
       if (lam.imag() <= 0) continue;
-      const CVec q = rotor.T.cast<cdouble>() * es.eigenvectors().col(j).segment(n_front, nb);
+      const CVec q = here.T.cast<cdouble>() * es.eigenvectors().col(j).segment(n_front, nb);
       if (q.norm() < 1e-12 * es.eigenvectors().col(j).norm()) continue;  // no rotor motion
       modes.push_back(model::make_mode(m, lam, q));
     }
@@ -299,7 +309,7 @@ model::UnbalanceResponse closed_loop_unbalance_response(const model::FemModel& m
   // The open-loop response of the levitated rotor to the unbalance and to the
   // AMB currents, then the loop closed on the sensors: Z Q = F + B u, u = -H Cs Q.
   const auto b = model::Boundary::kAmbLevitated;
-  const Mat K = m.K(b), C = m.C(b), B = m.amb_current_input(), Cs = m.displacement_output(m.amb_sensor_nodes);
+  const Mat B = m.amb_current_input(), Cs = m.displacement_output(m.amb_sensor_nodes);
   const double tau = (l.computation_delay_samples + 0.5) * l.ts_s;
   model::UnbalanceResponse r;
   r.speeds_rpm = speeds_rpm;
@@ -307,6 +317,7 @@ model::UnbalanceResponse closed_loop_unbalance_response(const model::FemModel& m
   for (double rpm : speeds_rpm) {
     if (!(rpm > 0) || !std::isfinite(rpm)) throw ConfigError("/speed_rpm", "must be a finite speed > 0");
     const double w = rpm_to_rad_s(rpm);
+    const Mat K = m.K(b, w), C = m.C(b, w);  // tabulated bearings at the response frequency
     const cdouble s(0.0, w);
     const cdouble chain = lag_at(l.amplifier_bandwidth_hz, s) * lag_at(l.sensor_bandwidth_hz, s) * std::exp(-s * tau);
     CVec h(2 * na);
