@@ -151,7 +151,15 @@ std::vector<DampedMode> fixed_points(std::vector<DampedMode> start, size_t count
                                      const CoefficientEvaluation& e) {
   if (count > 0 && start.size() > count) start.resize(count);
   std::vector<DampedMode> out;
-  for (auto& d : start) out.push_back(mode_fixed_point(std::move(d), modes_at, e));
+  for (auto& d : start) {
+    DampedMode f = mode_fixed_point(std::move(d), modes_at, e);
+    // Two starts can reach one fixed point (a mode whose shape changes with
+    // the support stiffness moves into another's): keep it once.
+    const bool seen = std::any_of(out.begin(), out.end(), [&](const DampedMode& o) {
+      return std::abs(o.eigenvalue - f.eigenvalue) <= 1e-6 * std::abs(f.eigenvalue) && mac(o.shape, f.shape) > 0.99;
+    });
+    if (!seen) out.push_back(std::move(f));
+  }
   std::sort(out.begin(), out.end(), [](const DampedMode& a, const DampedMode& c) {
     return a.damped_freq_hz != c.damped_freq_hz ? a.damped_freq_hz < c.damped_freq_hz
                                                 : a.natural_freq_hz < c.natural_freq_hz;
@@ -184,7 +192,9 @@ CampbellResult campbell(const FemModel& m, Boundary b, const std::vector<double>
   const int per_plane = basis_modes > 0 ? basis_modes : 2 * m.n_nodes();
   if (m.frequency_dependent()) {
     // Assembled at each speed: the tables read there (or per mode), the basis from that stiffness.
-    const size_t keep = static_cast<size_t>(std::max(n_branches, 0)) + 4;  // what track_campbell tracks
+    // track_campbell tracks the lowest n_branches + 4; starts that reach the
+    // same fixed point count once, so start from more.
+    const size_t keep = 2 * static_cast<size_t>(std::max(n_branches, 0)) + 4;
     return track_campbell(speeds_rpm, n_branches, [&](double w) {
       auto start = projected_modes(m, b, per_plane, w, w);
       if (e.at == CoefficientEvaluation::At::kRotorSpeed) return start;
