@@ -1,6 +1,8 @@
 #include "app/codec/runup_job.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <utility>
 
@@ -18,22 +20,42 @@ using nlohmann::json;
 
 namespace {
 
-// The rig's unbalance: the request's list (each at the nearest mesh node), or
-// unbalance_kg_m (default 1e-5) at the first disk. Mesh only, no assembly.
-std::vector<model::Unbalance> request_unbalance(const json& req, const model::RotorDescription& rotor) {
+bool on_a_node(const std::vector<double>& z, double p) {
+  return std::any_of(z.begin(), z.end(), [p](double n) { return std::abs(n - p) < 1e-9; });
+}
+
+// The request's unbalance list at the true positions: the rig's mesh is split
+// at each one between the rotor's own nodes (rig.extra_nodes_m), so it acts on
+// a node of its own, never snapped. Mesh only, no assembly.
+std::vector<model::Unbalance> listed_unbalance(const json& list, const model::RotorDescription& rotor,
+                                               std::vector<double>& extra_nodes_m) {
+  const auto own = model::mesh_node_positions(rotor);
+  std::vector<double> z;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const double p = list[i].at("position_m").get<double>();
+    (void)model::nearest_node(own, p, "/unbalance/" + std::to_string(i) + "/position_m");  // on the shaft
+    if (!on_a_node(own, p)) extra_nodes_m.push_back(p);
+    z.push_back(p);
+  }
+  const auto split = model::mesh_node_positions(rotor, extra_nodes_m);
+  std::vector<model::Unbalance> out;
+  for (size_t i = 0; i < list.size(); ++i) {
+    model::Unbalance u{model::nearest_node(split, z[i], ""), list[i].at("mass_eccentricity_kg_m").get<double>(),
+                       list[i].value("phase_deg", 0.0) * kPi / 180, z[i]};
+    out.push_back(u);
+  }
+  return out;
+}
+
+// The rig's unbalance: the request's list (each at its position), or
+// unbalance_kg_m (default 1e-5) at the first disk.
+std::vector<model::Unbalance> request_unbalance(const json& req, const model::RotorDescription& rotor,
+                                                std::vector<double>& extra_nodes_m) {
   std::vector<model::Unbalance> out;
   if (req.contains("unbalance")) {
     for (const char* f : {"/unbalance_kg_m", "/unbalance_phase_deg"})
       if (req.contains(f + 1)) throw ConfigError(f, "give the unbalance either as unbalance_kg_m at the disk or as the unbalance list, not both");
-    const auto z = model::mesh_node_positions(rotor);
-    const auto& list = req.at("unbalance");
-    for (size_t i = 0; i < list.size(); ++i) {
-      const auto& u = list[i];
-      const std::string f = "/unbalance/" + std::to_string(i);
-      out.push_back({model::nearest_node(z, u.at("position_m").get<double>(), f + "/position_m"),
-                     u.at("mass_eccentricity_kg_m").get<double>(), u.value("phase_deg", 0.0) * kPi / 180});
-    }
-    return out;
+    return listed_unbalance(req.at("unbalance"), rotor, extra_nodes_m);
   }
   const double me = req.value("unbalance_kg_m", 1e-5);
   if (me > 0) {
@@ -61,7 +83,8 @@ RunupJob runup_job_from_json(const json& req, std::optional<campaign::SimRig> ri
   }
   const auto rotor = campaign_rotor(req);
   job.rig = rig ? std::move(*rig) : simulated_rig(rotor, req.value("rig", json::object()), request_controller(req));
-  job.rig->backend.plant.unbalance = request_unbalance(req, rotor);
+  job.rig->backend.extra_nodes_m.clear();
+  job.rig->backend.plant.unbalance = request_unbalance(req, rotor, job.rig->backend.extra_nodes_m);
   job.unbalance = job.rig->backend.plant.unbalance;
   job.rotor = rotor;
   return job;
@@ -90,11 +113,16 @@ json run_runup_job(const RunupJob& job, const RunContext& ctx, const std::vector
   if (!job.live) {
     double total = 0;
     json list = json::array();
-    const auto z = model::mesh_node_positions(job.rotor);
+    // Where each acted: its node in the rig's (split) mesh, and whether the
+    // mesh was split for it.
+    const auto z = model::mesh_node_positions(job.rotor, job.rig->backend.extra_nodes_m);
+    const auto own = model::mesh_node_positions(job.rotor);
     for (const auto& u : job.unbalance) {
       total += u.mass_eccentricity_kg_m;
-      list.push_back({{"position_m", z[static_cast<size_t>(u.node)]}, {"mass_eccentricity_kg_m", u.mass_eccentricity_kg_m},
-                      {"phase_deg", u.phase_rad * 180 / kPi}});
+      const double node_z = z[static_cast<size_t>(u.node)];
+      list.push_back({{"position_m", u.position_m.value_or(node_z)}, {"mass_eccentricity_kg_m", u.mass_eccentricity_kg_m},
+                      {"phase_deg", u.phase_rad * 180 / kPi}, {"applied", "node"}, {"node", u.node},
+                      {"node_z_m", node_z}, {"mesh_split", !on_a_node(own, node_z)}});
     }
     out["unbalance_kg_m"] = total;
     out["unbalance"] = list;

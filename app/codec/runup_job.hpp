@@ -20,7 +20,8 @@ struct RunupJob {
   campaign::RunupPlan plan;
   bool live = false;                     ///< on the daemon's rig (RunContext::rig), as it is
   model::RotorDescription rotor;          ///< the simulated rig's rotor (simulated only)
-  std::vector<model::Unbalance> unbalance;  ///< placed on the simulated rig (nodes of rotor's mesh)
+  std::vector<model::Unbalance> unbalance;  ///< placed on the simulated rig (nodes of its mesh, split at
+                                            ///< each listed position off the rotor's own nodes; position_m set)
   std::vector<double> table3_at_rpm;     ///< Table 3 read at these speeds; empty: at this run's own resonances
   std::optional<campaign::SimRig> rig;   ///< the private simulated rig, unbalance placed; none when live
 };

@@ -444,9 +444,9 @@ std::vector<int> disk_nodes(const RotorDescription& r) {
   return nodes;
 }
 
-std::vector<double> mesh_node_positions(const RotorDescription& r) {
+std::vector<double> mesh_node_positions(const RotorDescription& r, const std::vector<double>& extra_nodes_m) {
   validate(r);
-  return mesh_nodes(r);
+  return mesh_nodes(r, extra_nodes_m);
 }
 
 int nearest_node(const std::vector<double>& node_z_m, double z, const std::string& field) {

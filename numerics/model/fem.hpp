@@ -188,8 +188,8 @@ struct FemModel {
 std::vector<int> disk_nodes(const RotorDescription& r);
 
 /// The mesh's node positions (z, m, ascending), from the mesh alone; validates
-/// the description first.
-std::vector<double> mesh_node_positions(const RotorDescription& r);
+/// the description first. `extra_nodes_m` as for assemble() (the mesh split there).
+std::vector<double> mesh_node_positions(const RotorDescription& r, const std::vector<double>& extra_nodes_m = {});
 
 /// The node nearest z among `node_z_m` (features sit on nodes; an arbitrary
 /// position takes the nearest). Throws ConfigError(field) when z is outside

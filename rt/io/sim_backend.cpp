@@ -27,7 +27,7 @@ SimBackend::SimBackend(const SimBackendConfig& c)
   noise_rms_ = c.chain.noise_rms_m;
   noise_ = plant::SensorNoise(c.chain.noise_rms_m, c.chain.noise_seed);
   adc_ = plant::Adc(c.chain.adc_bits, c.chain.adc_range_m);
-  const model::FemModel nominal = model::assemble(c.rotor);
+  const model::FemModel nominal = model::assemble(c.rotor, c.extra_nodes_m);
   if (engine_ == SimBackendConfig::Engine::kLinear) {
     const model::FemModel truth = plant::scale_amb_gains(nominal, c.chain.kx_scale, c.chain.ki_scale);
     linear_.configure(plant::rotor_modal_system(truth, opt.cutoff_hz, true, c.static_correction), opt);

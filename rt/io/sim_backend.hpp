@@ -42,6 +42,10 @@ namespace amb::io {
 struct SimBackendConfig {
   enum class Engine : std::uint8_t { kLinear, kNonlinear } engine = Engine::kLinear;
   model::RotorDescription rotor;     ///< the nominal rotor (gains are corrected by `chain`)
+  /// Further mesh nodes (model::assemble's extra_nodes_m): where an unbalance
+  /// acts between the rotor's own nodes, so that it sits on a node of its own
+  /// (plant.unbalance's nodes index this split mesh).
+  std::vector<double> extra_nodes_m;
   plant::PlantOptions plant;         ///< ts, cutoff, speed table, unbalance, disturbances;
                                      ///< lag and delay fields are taken from `chain`
   plant::ChainConfig chain;

@@ -117,7 +117,7 @@ SimBatch::SimBatch(const SimBackendConfig& c, int lanes, plant::KernelIsa isa) {
   delay_whole_ = plant::split_delay(c.chain.delay_s, ts_).whole;
   const plant::SpeedProfile profile(c.speed);
   speed_ = profile.follows_command() ? 0.0 : profile.at(0.0);
-  const model::FemModel truth = plant::scale_amb_gains(model::assemble(c.rotor), c.chain.kx_scale, c.chain.ki_scale);
+  const model::FemModel truth = plant::scale_amb_gains(model::assemble(c.rotor, c.extra_nodes_m), c.chain.kx_scale, c.chain.ki_scale);
   dense_.configure(plant::rotor_modal_system(truth, opt.cutoff_hz, true, c.static_correction), opt);
   modal_.configure(dense_, speed_, lanes, isa);
   const plant::PlantLayout& lay = *dense_.tick_map(0).layout;

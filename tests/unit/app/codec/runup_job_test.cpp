@@ -42,17 +42,22 @@ std::array<std::complex<double>, 6> last_phasors(const json& req) {
   return out;
 }
 
-TEST(RunupJob, EachUnbalanceGoesToTheNodeNearestItsPosition) {
+TEST(RunupJob, EachUnbalanceActsAtItsPosition) {
   const auto rotor = model::paper_rig();
   const auto m = model::assemble(rotor);
+  const double off = rotor.ambs[0].actuator_position_m + 1e-4;
   const json list = {{{"position_m", rotor.disks[0].position_m}, {"mass_eccentricity_kg_m", 1e-5}},
-                     {{"position_m", rotor.ambs[0].actuator_position_m + 1e-4}, {"mass_eccentricity_kg_m", 2e-6},
-                      {"phase_deg", 90}}};
+                     {{"position_m", off}, {"mass_eccentricity_kg_m", 2e-6}, {"phase_deg", 90}}};
   const auto job = runup_job_from_json(with_unbalance(held_at(2000), list));
   const auto& u = job.rig->backend.plant.unbalance;
   ASSERT_EQ(u.size(), 2u);
-  EXPECT_EQ(u[0].node, m.disk_nodes[0]);
-  EXPECT_EQ(u[1].node, m.amb_actuator_nodes[0]);  // 0.1 mm off a mesh node: that node
+  // The disk sits on a node of its own; 0.1 mm off a mesh node the rig's mesh
+  // is split there (one node more before the disk), not snapped to that node.
+  ASSERT_EQ(job.rig->backend.extra_nodes_m, std::vector<double>{off});
+  const auto split = model::assemble(rotor, {off});
+  EXPECT_EQ(u[0].node, split.disk_nodes[0]);
+  EXPECT_EQ(u[0].node, m.disk_nodes[0] + 1);
+  EXPECT_NEAR(split.node_z_m[static_cast<size_t>(u[1].node)], off, 1e-12);
   EXPECT_DOUBLE_EQ(u[1].mass_eccentricity_kg_m, 2e-6);
   EXPECT_NEAR(u[1].phase_rad, kPi / 2, 1e-15);
   // Without a list: unbalance_kg_m (default 1e-5) at the disk, as before.
@@ -102,6 +107,35 @@ TEST(RunupJob, TheResponseToSeveralUnbalancesIsTheSumOfTheParts) {
   double sleeve_share = 0;
   for (const auto& z : b) sleeve_share = std::max(sleeve_share, std::abs(z) / scale);
   EXPECT_GT(sleeve_share, 0.05);
+}
+
+// The must-show of issue 15 for the simulated rig: an unbalance at 0.313 m,
+// between the 10 mm mesh's nodes 0.31 and 0.32, equals the same rotor meshed
+// with a node there (a point mass of 1e-300 kg, which adds the node and
+// nothing measurable to M), to 1e-6 of the largest phasor at the three
+// planes. Both rigs step the same matrices, so the difference is round-off;
+// snapped to 0.31 m (the old behaviour) it differs by more than 1e-4.
+TEST(RunupJob, AnOffNodeUnbalanceEqualsTheRotorMeshedWithANodeThere) {
+  const json unbalance = json::array({{{"position_m", 0.313}, {"mass_eccentricity_kg_m", 1e-5}}});
+  const auto split = last_phasors(with_unbalance(held_at(2000), unbalance));
+  auto rotor = model::paper_rig();
+  rotor.point_masses.push_back({"node at 0.313", 0.313, 1e-300});
+  json meshed = with_unbalance(held_at(2000), unbalance);
+  meshed.erase("preset");
+  meshed["rotor"] = to_json(rotor);
+  const auto own = last_phasors(meshed);
+  json snapped_list = unbalance;
+  snapped_list[0]["position_m"] = 0.31;
+  const auto snapped = last_phasors(with_unbalance(held_at(2000), snapped_list));
+  double scale = 0, diff = 0, snap = 0;
+  for (size_t k = 0; k < own.size(); ++k) {
+    scale = std::max(scale, std::abs(own[k]));
+    diff = std::max(diff, std::abs(split[k] - own[k]));
+    snap = std::max(snap, std::abs(snapped[k] - own[k]));
+  }
+  ASSERT_GT(scale, 1e-7);
+  EXPECT_LT(diff, 1e-6 * scale);
+  EXPECT_GT(snap, 1e-4 * scale);
 }
 
 }  // namespace
