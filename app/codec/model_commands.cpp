@@ -59,8 +59,6 @@ Boundary boundary_of(const json& req, Boundary def) {
   return req.contains("boundary") ? boundary_from_string(req.at("boundary").get<std::string>(), "/boundary") : def;
 }
 
-int node_of(const FemModel& m, double z, const std::string& field) { return nearest_node(m.node_z_m, z, field); }
-
 json model_summary(const FemModel& m) {
   return {{"nodes", m.n_nodes()}, {"dof", m.n_dof()}, {"total_mass_kg", m.total_mass_kg},
           {"amb_kx_n_m", m.amb_kx_n_m}, {"amb_ki_n_a", m.amb_ki_n_a}};
@@ -174,16 +172,20 @@ UnbalanceOptions unbalance_options(const json& req, const FemModel& m) {
 // load is exact, not snapped to the nearest node nor spread by shape functions
 // over an element whose inertia then moves with it); checked on the shaft
 // with the request's pointer before meshing.
-std::vector<double> unbalance_positions(const json& req, const RotorDescription& rotor) {
+// Likewise the reduced model's force inputs (reduce's force_positions_m): a
+// node of their own, never the nearest one.
+std::vector<double> load_positions(const json& req, const RotorDescription& rotor, const std::string& cmd) {
   std::vector<double> z;
-  if (!req.contains("unbalance")) return z;
+  const bool unb = cmd == "unbalance";
+  const char* key = unb ? "unbalance" : "force_positions_m";
+  if ((!unb && cmd != "reduce") || !req.contains(key)) return z;
   const double L = rotor.length_m();
-  const auto& ju = req.at("unbalance");
-  for (size_t i = 0; i < ju.size(); ++i) {
-    const double p = ju[i].at("position_m").get<double>();
+  const auto& list = req.at(key);
+  for (size_t i = 0; i < list.size(); ++i) {
+    const double p = unb ? list[i].at("position_m").get<double>() : list[i].get<double>();
+    const std::string f = std::string("/") + key + "/" + std::to_string(i) + (unb ? "/position_m" : "");
     if (!(p >= 0 && p <= L + 1e-12))
-      throw ConfigError("/unbalance/" + std::to_string(i) + "/position_m",
-                        "position " + std::to_string(p) + " m is outside the shaft [0, " + std::to_string(L) + "] m");
+      throw ConfigError(f, "position " + std::to_string(p) + " m is outside the shaft [0, " + std::to_string(L) + "] m");
     z.push_back(p);
   }
   return z;
@@ -241,15 +243,22 @@ PlaneModelOptions reduce_options(const json& req, const FemModel& m) {
   o.n_modes = req.value("n_modes", 10);
   o.flexible_zeta = req.value("flexible_zeta", o.flexible_zeta);
   o.rigid_zeta = req.value("rigid_zeta", o.rigid_zeta);
+  // The mesh was split at each force position (model_positions), so each is a node.
   if (req.contains("force_positions_m")) {
     const auto& fp = req.at("force_positions_m");
-    for (size_t i = 0; i < fp.size(); ++i)
-      o.force_nodes.push_back(node_of(m, fp[i].get<double>(), "/force_positions_m/" + std::to_string(i)));
+    for (size_t i = 0; i < fp.size(); ++i) o.force_nodes.push_back(m.node_at(fp[i].get<double>()));
   }
   return o;
 }
 
-void reduce_json(const FemModel& m, const PlaneModelOptions& o, json& out) {
+void reduce_json(const RotorDescription& rotor, const FemModel& m, const PlaneModelOptions& o, json& out) {
+  out["forces_applied"] = json::array();
+  const auto own = mesh_node_positions(rotor);
+  for (int n : o.force_nodes) {
+    json a = to_json(m, m.load_point(m.node_z_m[static_cast<size_t>(n)]));
+    a["mesh_split"] = std::none_of(own.begin(), own.end(), [&](double z) { return std::abs(z - a.at("position_m").get<double>()) < 1e-9; });
+    out["forces_applied"].push_back(a);
+  }
   const auto pm = plane_modal_model(m, o);
   json lam = json::array();
   for (Eigen::Index j = 0; j < pm.lambda.size(); ++j) {
@@ -320,7 +329,7 @@ json run_model_command(const std::string& cmd, const json& req) {
   validate_schema("model_request", req);
   const RotorDescription rotor = request_rotor(req);
   if (cmd == "preset") return to_json(rotor);
-  const FemModel m = assemble(rotor, cmd == "unbalance" ? unbalance_positions(req, rotor) : std::vector<double>{});
+  const FemModel m = assemble(rotor, load_positions(req, rotor, cmd));
   json out;
   out["model"] = model_summary(m);
   if (cmd == "modes") {
@@ -341,7 +350,7 @@ json run_model_command(const std::string& cmd, const json& req) {
   } else if (cmd == "static") {
     static_json(rotor, m, static_options(req), out);
   } else if (cmd == "reduce") {
-    reduce_json(m, reduce_options(req, m), out);
+    reduce_json(rotor, m, reduce_options(req, m), out);
   } else {
     throw ConfigError("", "unknown command '" + cmd + "'");
   }

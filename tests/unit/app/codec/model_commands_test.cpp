@@ -218,5 +218,33 @@ TEST(ModesCommand, TorsionalAndAxialFrequenciesAreReportedApart) {
   EXPECT_GT(held.at("torsional_hz")[0].get<double>(), free.at("torsional_hz")[0].get<double>() + 1.0);
 }
 
+// reduce's force inputs at their true position (issue 15): 0.313 m on the
+// paper rig's 10 mm mesh gets a node of its own and says so; its input column
+// equals the rotor meshed with a node there (a 1e-300 kg point mass) to
+// round-off (1e-12 of the column), where the nearest node (0.31 m) did not.
+TEST(ReduceCommand, ForceInputsActAtTheirPosition) {
+  json req = {{"preset", "paper-rig"}, {"n_modes", 10}, {"force_positions_m", {0.313}}};
+  const json a = run_model_command("reduce", req);
+  const auto& applied = a.at("forces_applied")[0];
+  EXPECT_NEAR(applied.at("node_z_m").get<double>(), 0.313, 1e-12);
+  EXPECT_TRUE(applied.at("mesh_split").get<bool>());
+  auto rotor = model::paper_rig();
+  rotor.point_masses.push_back({"node", 0.313, 1e-300});
+  json req_b = {{"rotor", to_json(rotor)}, {"n_modes", 10}, {"force_positions_m", {0.313}}};
+  const json b = run_model_command("reduce", req_b);
+  EXPECT_FALSE(b.at("forces_applied")[0].at("mesh_split").get<bool>());
+  const Mat Ba = matrix_from_json(a.at("state_space").at("B"), "/B"), Bb = matrix_from_json(b.at("state_space").at("B"), "/B");
+  ASSERT_EQ(Ba.cols(), Bb.cols());
+  // Mode shapes are defined up to sign: compare |B|.
+  const Eigen::Index f = Ba.cols() - 1;
+  EXPECT_LT((Ba.col(f).cwiseAbs() - Bb.col(f).cwiseAbs()).norm(), 1e-12 * Bb.col(f).norm());
+  req["force_positions_m"] = {0.31};
+  const json snapped = run_model_command("reduce", req);
+  const Mat Bs = matrix_from_json(snapped.at("state_space").at("B"), "/B");
+  EXPECT_GT((Bs.col(f).cwiseAbs() - Bb.col(f).cwiseAbs()).norm(), 1e-3 * Bb.col(f).norm());
+  req["force_positions_m"] = {0.7};
+  EXPECT_EQ(field_of([&] { (void)run_model_command("reduce", req); }), "/force_positions_m/0");
+}
+
 }  // namespace
 }  // namespace amb::codec
