@@ -152,9 +152,17 @@ TEST(TabulatedBearings, NaturalFrequenciesAtSpeedEqualTheHandInterpolatedRotor) 
     const FemModel ref = assemble(constant_rotor_at(rpm));
     ASSERT_FALSE(ref.frequency_dependent());
     const double w = rpm_to_rad_s(rpm);
-    const auto a = damped_modes(tab, Boundary::kSupported, w, 8);
-    const auto b = damped_modes(ref, Boundary::kSupported, w, 8);
-    ASSERT_EQ(a.size(), b.size());
+    // The lowest 8 resonant modes (the Rayleigh term overdamps the highest
+    // ones, which sort first with no damped frequency).
+    const auto resonant = [w](const FemModel& m) {
+      std::vector<DampedMode> r;
+      for (auto& d : damped_modes(m, Boundary::kSupported, w))
+        if (is_resonant(d) && r.size() < 8) r.push_back(d);
+      return r;
+    };
+    const auto a = resonant(tab), b = resonant(ref);
+    ASSERT_EQ(a.size(), 8u);
+    ASSERT_EQ(b.size(), 8u);
     for (size_t j = 0; j < a.size(); ++j) {
       EXPECT_LT(rel(a[j].damped_freq_hz, b[j].damped_freq_hz), 1e-9) << j;
       EXPECT_LT(rel(a[j].natural_freq_hz, b[j].natural_freq_hz), 1e-9) << j;
