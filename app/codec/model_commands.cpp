@@ -59,8 +59,6 @@ Boundary boundary_of(const json& req, Boundary def) {
   return req.contains("boundary") ? boundary_from_string(req.at("boundary").get<std::string>(), "/boundary") : def;
 }
 
-int node_of(const FemModel& m, double z, const std::string& field) { return nearest_node(m.node_z_m, z, field); }
-
 json model_summary(const FemModel& m) {
   return {{"nodes", m.n_nodes()}, {"dof", m.n_dof()}, {"total_mass_kg", m.total_mass_kg},
           {"amb_kx_n_m", m.amb_kx_n_m}, {"amb_ki_n_a", m.amb_ki_n_a}};
@@ -69,17 +67,41 @@ json model_summary(const FemModel& m) {
 // Each command: the request decoded once into typed options (after the
 // schema check), then a typed run on the assembled model.
 
+// Where tabulated support coefficients are read (schema: "coefficients").
+CoefficientEvaluation coefficient_evaluation(const json& req) {
+  CoefficientEvaluation e;
+  if (!req.contains("coefficients")) return e;
+  const auto& c = req.at("coefficients");
+  if (c.value("evaluated_at", std::string("rotor-speed")) == "mode-frequency") e.at = CoefficientEvaluation::At::kModeFrequency;
+  e.tolerance = c.value("tolerance", e.tolerance);
+  e.max_iterations = c.value("max_iterations", e.max_iterations);
+  validate(e);
+  return e;
+}
+
+// What the answer says about it: the choice, and for the fixed point its
+// tolerance, limit and how many modes (branch points) did not converge.
+json coefficient_evaluation_json(const FemModel& m, const CoefficientEvaluation& e, int not_converged) {
+  const bool per_mode = e.at == CoefficientEvaluation::At::kModeFrequency;
+  json j = {{"frequency_dependent", m.frequency_dependent()},
+            {"evaluated_at", per_mode ? "mode-frequency" : "rotor-speed"}};
+  if (per_mode)
+    j.update({{"tolerance", e.tolerance}, {"max_iterations", e.max_iterations}, {"not_converged", not_converged}});
+  return j;
+}
+
 struct ModesOptions {
   Boundary boundary = Boundary::kFreeFree;
   double speed_rpm = 0.0;
   int count = 10;
   bool shapes = false;
   bool torsional_axial = false;
+  CoefficientEvaluation coefficients;
 };
 
 ModesOptions modes_options(const json& req) {
   return {boundary_of(req, Boundary::kFreeFree), req.value("speed_rpm", 0.0), req.value("count", 10),
-          req.value("shapes", false), req.value("torsional_axial", false)};
+          req.value("shapes", false), req.value("torsional_axial", false), coefficient_evaluation(req)};
 }
 
 // The torsional and axial modes, apart from the lateral ones (their own
@@ -100,13 +122,20 @@ void modes_json(const FemModel& m, const ModesOptions& o, json& out) {
   out["speed_rpm"] = o.speed_rpm;
   // Undamped planar frequencies are what an impulse test measures; the
   // damped modes at speed carry whirl and damping.
-  const auto pm = planar_modes(m, o.boundary);
+  // Tabulated supports: the undamped modes with them read at the speed.
+  const double w = rpm_to_rad_s(o.speed_rpm);
+  const auto pm = planar_modes(m, o.boundary, w);
   json und = json::array();
   for (Eigen::Index j = 0; j < pm.omega_rad_s.size() && j < o.count; ++j)
     und.push_back(pm.omega_rad_s(j) / (2 * kPi));
   out["undamped_planar_hz"] = und;
   out["bending_hz"] = bending_frequencies_hz(m, o.boundary, o.count);
-  out["modes"] = modes_to_json(m, damped_modes(m, o.boundary, rpm_to_rad_s(o.speed_rpm), 2 * o.count), o.shapes);
+  const auto modes = damped_modes(m, o.boundary, w, 2 * o.count, o.coefficients);
+  const bool per_mode = m.frequency_dependent() && o.coefficients.at == CoefficientEvaluation::At::kModeFrequency;
+  out["modes"] = modes_to_json(m, modes, o.shapes, per_mode);
+  out["coefficients"] = coefficient_evaluation_json(
+      m, o.coefficients,
+      static_cast<int>(std::count_if(modes.begin(), modes.end(), [](const DampedMode& d) { return !d.coefficients_converged; })));
 }
 
 struct UnbalanceOptions {
@@ -143,16 +172,20 @@ UnbalanceOptions unbalance_options(const json& req, const FemModel& m) {
 // load is exact, not snapped to the nearest node nor spread by shape functions
 // over an element whose inertia then moves with it); checked on the shaft
 // with the request's pointer before meshing.
-std::vector<double> unbalance_positions(const json& req, const RotorDescription& rotor) {
+// Likewise the reduced model's force inputs (reduce's force_positions_m): a
+// node of their own, never the nearest one.
+std::vector<double> load_positions(const json& req, const RotorDescription& rotor, const std::string& cmd) {
   std::vector<double> z;
-  if (!req.contains("unbalance")) return z;
+  const bool unb = cmd == "unbalance";
+  const char* key = unb ? "unbalance" : "force_positions_m";
+  if ((!unb && cmd != "reduce") || !req.contains(key)) return z;
   const double L = rotor.length_m();
-  const auto& ju = req.at("unbalance");
-  for (size_t i = 0; i < ju.size(); ++i) {
-    const double p = ju[i].at("position_m").get<double>();
+  const auto& list = req.at(key);
+  for (size_t i = 0; i < list.size(); ++i) {
+    const double p = unb ? list[i].at("position_m").get<double>() : list[i].get<double>();
+    const std::string f = std::string("/") + key + "/" + std::to_string(i) + (unb ? "/position_m" : "");
     if (!(p >= 0 && p <= L + 1e-12))
-      throw ConfigError("/unbalance/" + std::to_string(i) + "/position_m",
-                        "position " + std::to_string(p) + " m is outside the shaft [0, " + std::to_string(L) + "] m");
+      throw ConfigError(f, "position " + std::to_string(p) + " m is outside the shaft [0, " + std::to_string(L) + "] m");
     z.push_back(p);
   }
   return z;
@@ -190,21 +223,42 @@ void unbalance_json(const RotorDescription& rotor, const FemModel& m, const Unba
   out["api684"] = {{"operating_range_rpm", {op_min, op_max}}, {"planes", peaks}};
 }
 
+void campbell_json(const FemModel& m, const json& req, json& out) {
+  const Boundary b = boundary_of(req, Boundary::kSupported);
+  const CoefficientEvaluation e = coefficient_evaluation(req);
+  const auto c = branches_named(
+      [&] { return campbell(m, b, request_speeds(req), req.value("branches", 8), req.value("basis_modes", 24), e); });
+  const bool per_mode = m.frequency_dependent() && e.at == CoefficientEvaluation::At::kModeFrequency;
+  int not_converged = 0;
+  for (const auto& br : c.branches)
+    not_converged += static_cast<int>(std::count(br.coefficients_converged.begin(), br.coefficients_converged.end(), false));
+  out["boundary"] = to_string(b);
+  out["campbell"] = to_json(c, per_mode);
+  out["coefficients"] = coefficient_evaluation_json(m, e, not_converged);
+}
+
 PlaneModelOptions reduce_options(const json& req, const FemModel& m) {
   PlaneModelOptions o;
   o.boundary = boundary_of(req, Boundary::kAmbLevitated);
   o.n_modes = req.value("n_modes", 10);
   o.flexible_zeta = req.value("flexible_zeta", o.flexible_zeta);
   o.rigid_zeta = req.value("rigid_zeta", o.rigid_zeta);
+  // The mesh was split at each force position (model_positions), so each is a node.
   if (req.contains("force_positions_m")) {
     const auto& fp = req.at("force_positions_m");
-    for (size_t i = 0; i < fp.size(); ++i)
-      o.force_nodes.push_back(node_of(m, fp[i].get<double>(), "/force_positions_m/" + std::to_string(i)));
+    for (size_t i = 0; i < fp.size(); ++i) o.force_nodes.push_back(m.node_at(fp[i].get<double>()));
   }
   return o;
 }
 
-void reduce_json(const FemModel& m, const PlaneModelOptions& o, json& out) {
+void reduce_json(const RotorDescription& rotor, const FemModel& m, const PlaneModelOptions& o, json& out) {
+  out["forces_applied"] = json::array();
+  const auto own = mesh_node_positions(rotor);
+  for (int n : o.force_nodes) {
+    json a = to_json(m, m.load_point(m.node_z_m[static_cast<size_t>(n)]));
+    a["mesh_split"] = std::none_of(own.begin(), own.end(), [&](double z) { return std::abs(z - a.at("position_m").get<double>()) < 1e-9; });
+    out["forces_applied"].push_back(a);
+  }
   const auto pm = plane_modal_model(m, o);
   json lam = json::array();
   for (Eigen::Index j = 0; j < pm.lambda.size(); ++j) {
@@ -275,7 +329,7 @@ json run_model_command(const std::string& cmd, const json& req) {
   validate_schema("model_request", req);
   const RotorDescription rotor = request_rotor(req);
   if (cmd == "preset") return to_json(rotor);
-  const FemModel m = assemble(rotor, cmd == "unbalance" ? unbalance_positions(req, rotor) : std::vector<double>{});
+  const FemModel m = assemble(rotor, load_positions(req, rotor, cmd));
   json out;
   out["model"] = model_summary(m);
   if (cmd == "modes") {
@@ -283,11 +337,7 @@ json run_model_command(const std::string& cmd, const json& req) {
     modes_json(m, o, out);
     if (o.torsional_axial) torsional_axial_json(rotor, o.count, out);
   } else if (cmd == "campbell") {
-    const Boundary b = boundary_of(req, Boundary::kSupported);
-    const auto c = branches_named(
-        [&] { return campbell(m, b, request_speeds(req), req.value("branches", 8), req.value("basis_modes", 24)); });
-    out["boundary"] = to_string(b);
-    out["campbell"] = to_json(c);
+    campbell_json(m, req, out);
   } else if (cmd == "unbalance") {
     unbalance_json(rotor, m, unbalance_options(req, m), out);
   } else if (cmd == "update") {
@@ -300,7 +350,7 @@ json run_model_command(const std::string& cmd, const json& req) {
   } else if (cmd == "static") {
     static_json(rotor, m, static_options(req), out);
   } else if (cmd == "reduce") {
-    reduce_json(m, reduce_options(req, m), out);
+    reduce_json(rotor, m, reduce_options(req, m), out);
   } else {
     throw ConfigError("", "unknown command '" + cmd + "'");
   }
