@@ -30,9 +30,13 @@ StateSpace state_space_from_json(const nlohmann::json& j, const std::string& pre
 nlohmann::json matrix_to_json(const Mat& m);
 Mat matrix_from_json(const nlohmann::json& j, const std::string& field);
 
+/// With `with_fixed_point`, each mode also gives coefficient_frequency_hz,
+/// coefficient_iterations and coefficients_converged (mode-frequency
+/// evaluation of tabulated supports); likewise each Campbell branch its
+/// coefficient_iterations and coefficients_converged per speed.
 nlohmann::json modes_to_json(const model::FemModel& m, const std::vector<model::DampedMode>& modes,
-                             bool with_shapes);
-nlohmann::json to_json(const model::CampbellResult& c);
+                             bool with_shapes, bool with_fixed_point = false);
+nlohmann::json to_json(const model::CampbellResult& c, bool with_fixed_point = false);
 /// A displacement shape (n_dof) along the shaft, scaled so the largest orbit
 /// major semi-axis over the nodes is 1: {z_m, x: [[re, im]], y: [[re, im]],
 /// major, minor, whirl} per node. Node k moves as x(t) = Re(X e^{i w t}),
