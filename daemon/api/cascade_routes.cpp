@@ -53,7 +53,6 @@ Response run_cascade(const Request& req, Services& s, const std::map<std::string
   const std::vector<int> planes = chosen_planes(req);
   const std::string format = choice_query(req, "format", "json", {"json", "binary"});
   const auto rows = run_spectra(s.store.db(), id);
-  if (rows.empty()) throw ApiError(404, "No cascade", "run " + std::to_string(id) + " kept no full spectra");
   if (format == "binary") return cascade_binary(rows, planes);
   json out = {{"run_id", id}, {"planes", json::array()}, {"rows", json::array()}};
   for (int k : planes) out["planes"].push_back(kCascadePlanes[static_cast<size_t>(k)]);

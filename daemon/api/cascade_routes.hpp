@@ -17,7 +17,8 @@ struct Services;
 /// JSON: {run_id, planes, rows: [{index, t_s, speed_rpm, df_hz, bins, amplitude_m: {plane: [k = -bins..bins]}}]}.
 /// binary: little-endian float32, per row in order [index, t_s, speed_rpm, df_hz, bins] then the chosen
 /// planes' 2 bins + 1 amplitudes each; headers X-Amb-Rows, X-Amb-Planes, X-Amb-Row-Layout.
-/// 404 when the run is unknown or kept no spectra; 400 problem+json for a bad plane or format.
+/// A run that kept no spectra (not a run-up) answers no rows; 404 when the run is unknown; 400 problem+json
+/// for a bad plane or format.
 Response run_cascade(const Request& req, Services& s, const std::map<std::string, std::string>& params);
 
 }  // namespace amb::daemon
