@@ -75,9 +75,9 @@ json run_shard(const SweepSpec& spec, const RunContext& ctx) {
   const SweepShard& sh = *spec.shard;
   std::set<std::size_t> have;
   for (const auto& r : read_sweep_rows(sh.results_file)) have.insert(r.at("sample_index").get<std::size_t>());
-  std::vector<std::size_t> todo;
+  std::vector<std::size_t> missing;
   for (std::size_t i = sh.first; i < sh.first + sh.count; ++i)
-    if (!have.count(i)) todo.push_back(i);
+    if (!have.count(i)) missing.push_back(i);
   {
     std::ifstream in(sh.results_file, std::ios::binary | std::ios::ate);
     if (in && in.tellg() > 0) {  // a torn last line gets its own line end: the next row starts clean
@@ -87,13 +87,13 @@ json run_shard(const SweepSpec& spec, const RunContext& ctx) {
   }
   std::ofstream out(sh.results_file, std::ios::app);
   if (!out) throw ConfigError("/shard/results_file", "cannot write '" + sh.results_file + "'");
-  evaluate_all(spec, todo, ctx, [&](json& row) {
+  evaluate_all(spec, missing, ctx, [&](json& row) {
     out << row.dump() << '\n';
     out.flush();
     ctx.emit(row);
   });
   return {{"shard", {{"first", sh.first}, {"count", sh.count}, {"results_file", sh.results_file}}},
-          {"rows_written", todo.size()}, {"rows_present", have.size()}, {"elapsed_s", seconds_since(t0)}};
+          {"rows_written", missing.size()}, {"rows_present", have.size()}, {"elapsed_s", seconds_since(t0)}};
 }
 
 json run_local(const SweepSpec& spec, const RunContext& ctx) {
